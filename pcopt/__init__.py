@@ -1,0 +1,16 @@
+"""pcopt: design optimisation of railway pantograph-catenary systems."""
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+# Bumped whenever the physics changes, so stored results of older physics are never reused.
+SIMULATOR_VERSION = "1"
+
+__all__ = ["__version__", "SIMULATOR_VERSION", "simulate"]
+
+
+def simulate(catenary, pantograph, scenario):
+    """Run one simulation; see :func:`pcopt.simulator.simulate`."""
+    from .simulator import simulate as _simulate
+
+    return _simulate(catenary, pantograph, scenario)

@@ -1,0 +1,149 @@
+"""Driver plug-ins: ask / tell / state / restore. Drivers propose and learn; they never open
+files or databases. The study loop saves :meth:`Driver.state` in the store after every round.
+
+Contract: a driver given the same seed, the same told evaluations and the same restored state
+proposes the same designs. Subclasses declare ``options`` (validated at construction) and fill
+the private hooks ``_ask``, ``_tell``, ``_state`` and ``_restore``.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar, Mapping, Sequence
+
+import numpy as np
+
+from .errors import InputError
+from .problem import Evaluation, Problem
+
+
+@dataclass(frozen=True, kw_only=True)
+class Option:
+    """A declared driver option with type, default and range (inclusive)."""
+
+    name: str
+    type: type
+    default: Any
+    low: float | None = None
+    high: float | None = None
+    doc: str = ""
+
+    def validate(self, value: Any) -> Any:
+        field = f"driver.{self.name}"
+        if self.type is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, self.type) or isinstance(value, bool) and self.type is not bool:
+            raise InputError(field=field, reason=f"must be {self.type.__name__} (got {value!r})")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InputError(field=field, reason=f"must be finite (got {value!r})")
+        if self.low is not None and value < self.low:
+            raise InputError(field=field, reason=f"must be >= {self.low} (got {value!r})")
+        if self.high is not None and value > self.high:
+            raise InputError(field=field, reason=f"must be <= {self.high} (got {value!r})")
+        return value
+
+
+COMMON_OPTIONS = (
+    Option(name="seed", type=int, default=0, low=0, doc="random seed"),
+    Option(name="max_evaluations", type=int, default=10**9, low=1, doc="budget of designs told, all drivers"),
+)
+
+
+class Driver(ABC):
+    """Base of all drivers."""
+
+    name: ClassVar[str]
+    options: ClassVar[tuple[Option, ...]] = ()
+
+    def __init__(self, *, problem: Problem, settings: Mapping[str, Any] | None = None):
+        settings = dict(settings or {})
+        settings.pop("name", None)
+        declared = {o.name: o for o in COMMON_OPTIONS + self.options}
+        unknown = sorted(set(settings) - set(declared))
+        if unknown:
+            raise InputError(field=f"driver.{unknown[0]}",
+                             reason=f"unknown option for driver {self.name!r}; known: {sorted(declared)}")
+        self.settings = {n: o.validate(settings[n]) if n in settings else o.default for n, o in declared.items()}
+        self.problem = problem
+        self.seed: int = self.settings["seed"]
+        self.max_evaluations: int = self.settings["max_evaluations"]
+        self.n_told = 0
+        self._setup()
+
+    # -- public API ---------------------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        """True once the budget is spent or the algorithm has finished."""
+        return self.n_told >= self.max_evaluations or self._finished()
+
+    def ask(self) -> np.ndarray:
+        """The next batch of designs, shape (n, n_var), never more than the remaining budget."""
+        remaining = self.max_evaluations - self.n_told
+        if remaining <= 0:
+            return np.empty((0, self.problem.n_var))
+        designs = np.atleast_2d(np.asarray(self._ask(remaining), dtype=float))
+        return designs[:remaining]
+
+    def tell(self, designs: np.ndarray, evaluations: Sequence[Evaluation]) -> None:
+        """Learn from the evaluations of ``designs`` (same order, same length)."""
+        if len(designs) != len(evaluations):
+            raise ValueError(f"{len(designs)} designs but {len(evaluations)} evaluations")
+        self.n_told += len(evaluations)
+        self._tell(np.asarray(designs, dtype=float), list(evaluations))
+
+    def warm_start(self, evaluations: Sequence[Evaluation]) -> None:
+        """Evaluations of the same problem already in the store (before the first ask). Default: ignored."""
+
+    def state(self) -> dict[str, Any]:
+        """A picklable value from which :meth:`restore` continues exactly."""
+        return {"n_told": self.n_told, "driver": self._state()}
+
+    def restore(self, state: Mapping[str, Any]) -> None:
+        self.n_told = int(state["n_told"])
+        self._restore(state["driver"])
+
+    # -- hooks --------------------------------------------------------------------------
+    def _setup(self) -> None:
+        """Build the algorithm from ``self.settings`` (called at the end of ``__init__``)."""
+
+    def _finished(self) -> bool:
+        return False
+
+    @abstractmethod
+    def _ask(self, max_designs: int) -> np.ndarray: ...
+
+    @abstractmethod
+    def _tell(self, designs: np.ndarray, evaluations: list[Evaluation]) -> None: ...
+
+    @abstractmethod
+    def _state(self) -> Any: ...
+
+    @abstractmethod
+    def _restore(self, state: Any) -> None: ...
+
+
+# -- registry -------------------------------------------------------------------------
+BUILTIN_DRIVERS = {
+    "nsga2": "pcopt.solvers.nsga2:NSGA2Driver",
+    "pssa": "pcopt.solvers.pssa:PSSADriver",
+    "bo": "pcopt.solvers.bayesopt:BayesOptDriver",
+}
+
+
+def driver_class(name: str) -> type[Driver]:
+    """The driver class registered as ``name`` (built-in or entry point group ``pcopt.drivers``)."""
+    if name in BUILTIN_DRIVERS:
+        module, _, attr = BUILTIN_DRIVERS[name].partition(":")
+        return getattr(importlib.import_module(module), attr)
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group="pcopt.drivers"):
+        if ep.name == name:
+            return ep.load()
+    raise InputError(field="driver.name", reason=f"unknown driver {name!r}; choose from {sorted(BUILTIN_DRIVERS)}")
+
+
+def make_driver(name: str, problem: Problem, settings: Mapping[str, Any] | None = None) -> Driver:
+    return driver_class(name)(problem=problem, settings=settings)

@@ -1,0 +1,89 @@
+"""Simulation results as frozen dataclasses. Forces in N, lengths in m, time in s."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, kw_only=True)
+class ContactForceStats:
+    """Statistics of the filtered contact force over the analysis section (physics §1)."""
+
+    mean: float  # N
+    std: float  # N, sample (N-1)
+    stat_max: float  # N, mean + 3 std
+    stat_min: float  # N, mean - 3 std
+    max: float  # N, of the filtered force
+    min: float  # N, of the filtered force
+    contact_loss_pct: float  # % of time with zero raw force
+
+    def as_dict(self) -> dict[str, float]:
+        return {"mean": self.mean, "std": self.std, "stat_max": self.stat_max, "stat_min": self.stat_min,
+                "max": self.max, "min": self.min, "contact_loss_pct": self.contact_loss_pct}
+
+
+@dataclass(frozen=True, kw_only=True)
+class WaveIndicators:
+    """Cheap wave-propagation indicators of a catenary at a speed (physics §5)."""
+
+    wave_speed: float  # m/s, c = sqrt(T_cw / rho_cw)
+    reflection: float  # C_r
+    doppler: float  # alpha = (c - v) / (c + v)
+    amplification: float  # gamma = C_r / alpha
+    speed_ratio: float  # v / c
+
+    def as_dict(self) -> dict[str, float]:
+        return {"wave_speed": self.wave_speed, "reflection": self.reflection, "doppler": self.doppler,
+                "amplification": self.amplification, "speed_ratio": self.speed_ratio}
+
+
+@dataclass(frozen=True, kw_only=True)
+class StaticShape:
+    """Static equilibrium of the catenary without pantograph."""
+
+    x_contact: np.ndarray  # m, contact-wire node positions
+    z_contact: np.ndarray  # m, contact-wire heights (0 = support height)
+    x_messenger: np.ndarray  # m
+    z_messenger: np.ndarray  # m
+    dropper_x: np.ndarray  # m, dropper positions along the line
+    dropper_lengths: np.ndarray  # m, unstretched
+    dropper_tensions: np.ndarray  # N (0 = slack)
+    contact_height_at_droppers: np.ndarray  # m
+    support_x: np.ndarray  # m
+    steady_arm_force: np.ndarray  # N, static vertical force carried by each steady arm
+
+    @property
+    def n_slack(self) -> int:
+        """Droppers slack at rest."""
+        return int(np.count_nonzero(self.dropper_tensions <= 0.0))
+
+
+@dataclass(frozen=True, kw_only=True)
+class PantographResult:
+    """Time histories of one pantograph."""
+
+    time: np.ndarray  # s
+    position: np.ndarray  # m, along the line
+    force_raw: np.ndarray  # N
+    force_filtered: np.ndarray  # N
+    in_analysis: np.ndarray  # bool, sample inside the analysis section
+    stats: ContactForceStats
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimulationResult:
+    """Everything one run produces."""
+
+    speed: float  # m/s
+    pantographs: tuple[PantographResult, ...]
+    time: np.ndarray  # s
+    support_x: np.ndarray  # m
+    support_uplift: np.ndarray  # m, (n_steps, n_supports), contact wire at each steady arm
+    dropper_x: np.ndarray  # m
+    dropper_force: np.ndarray  # N, (n_steps, n_droppers)
+    analysis_section: tuple[float, float]  # m
+    max_uplift: float  # m, largest uplift at a support inside the analysis section
+    static: StaticShape
+    wave: WaveIndicators
+    wall_s: float  # s, model description to statistics
