@@ -1,0 +1,1 @@
+"""Problem plug-ins shipped with pcopt (installed as ``pcopt.problems``)."""

@@ -1,0 +1,1 @@
+"""Driver plug-ins shipped with pcopt (installed as ``pcopt.solvers``)."""
