@@ -1,0 +1,230 @@
+"""Model files (TOML) to typed objects and back.
+
+A model file holds up to three tables (all optional)::
+
+    [catenary]                 # base = "benchmark" starts from a built-in; the keys below override it
+    base = "benchmark"
+    n_spans = 12
+    [catenary.contact_wire]    # with a base, only the keys given are changed
+    tension = 25000.0
+    [pantograph]
+    base = "en50318-2002"
+    static_uplift = 125.0
+    [[pantograph.stages]]      # given stages replace the whole chain (roof up: frame first, head last)
+    [scenario]
+    speed_kmh = 300.0          # km/h at this edge; every other value is SI
+
+Keys are the dataclass field names of :class:`Catenary`, :class:`Wire`, :class:`RayleighDamping`,
+:class:`Pantograph`, :class:`PantographStage` and :class:`Scenario` (with ``speed_kmh`` for
+``speed``). Without ``base`` every required field must be given; ``name`` defaults to the file
+stem. With a base, giving ``presag`` drops the base's ``dropper_lengths`` (and the reverse),
+likewise ``dropper_stiffness`` / ``dropper_axial_stiffness``. Any problem is an
+:class:`InputError` naming the file, the dotted field and the reason.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import sys
+import types
+import typing
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from .builtins import builtin_catenary, builtin_pantograph
+from .catenary import Catenary
+from .pantograph import Pantograph
+from .scenario import Scenario
+from .toml_dump import dump  # noqa: F401  (re-exported: load and dump live side by side)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+TABLES = ("catenary", "pantograph", "scenario")
+EXCLUSIVE = {Catenary: (("dropper_lengths", "presag"), ("dropper_stiffness", "dropper_axial_stiffness"))}
+SCENARIO_KEYS = ("speed_kmh",) + tuple(f.name for f in dataclasses.fields(Scenario) if f.name != "speed")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ModelFile:
+    """What a model file describes; absent tables are None / empty."""
+
+    source: str
+    catenary: Catenary | None = None
+    pantograph: Pantograph | None = None
+    speed_kmh: float | None = None
+    scenario_settings: tuple[tuple[str, Any], ...] = ()  # validated Scenario keyword arguments (SI)
+
+    def scenario(self, speed_kmh: float | None = None, **overrides: Any) -> Scenario:
+        """The scenario at ``speed_kmh`` (else the file's), file settings updated by ``overrides``."""
+        speed = speed_kmh if speed_kmh is not None else self.speed_kmh
+        if speed is None:
+            raise InputError(field="scenario.speed_kmh", source=self.source,
+                             reason="no speed given: set it in the model file or pass --speed")
+        settings = dict(self.scenario_settings)
+        try:
+            return Scenario.at_kmh(speed, **{**settings, **overrides})
+        except InputError as exc:
+            from_file = exc.field in settings or (exc.field == "speed" and speed_kmh is None)
+            raise (exc.within(source=self.source, prefix="scenario.") if from_file else exc) from None
+
+
+def load(path: str | Path) -> ModelFile:
+    """Read the model file at ``path``."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(field="file", reason="not found", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(field="file", reason=f"cannot be read ({exc})", source=str(path)) from None
+    return loads(text, source=str(path), name=path.stem)
+
+
+def loads(text: str, *, source: str = "<model>", name: str = "model") -> ModelFile:
+    """Parse model-file ``text``; ``source`` names it in errors, ``name`` is the default model name."""
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(field=_syntax_field(text, str(exc)), reason=f"malformed TOML: {exc}", source=source) from None
+    try:
+        return _model_file(document, source, name)
+    except InputError as exc:
+        raise exc.within(source=source) from None
+
+
+def _model_file(document: dict, source: str, name: str) -> ModelFile:
+    for key, value in document.items():
+        if key not in TABLES:
+            raise InputError(field=key, reason=f"unknown table; expected one of {list(TABLES)}")
+        if not isinstance(value, dict):
+            raise InputError(field=key, reason=f"must be a table ([{key}]), got {_kind(value)}")
+    catenary = pantograph = None
+    if "catenary" in document:
+        catenary = _with_base(Catenary, document["catenary"], "catenary", builtin_catenary, name)
+    if "pantograph" in document:
+        pantograph = _with_base(Pantograph, document["pantograph"], "pantograph", builtin_pantograph, name)
+    speed_kmh, settings = _scenario(document.get("scenario", {}))
+    return ModelFile(source=source, catenary=catenary, pantograph=pantograph, speed_kmh=speed_kmh,
+                     scenario_settings=settings)
+
+
+def _with_base(cls, table: dict, path: str, builtin, name: str):
+    table = dict(table)
+    base = None
+    if "base" in table:
+        base_name = table.pop("base")
+        if not isinstance(base_name, str):
+            raise InputError(field=f"{path}.base", reason=f"expected the name of a built-in (got {_kind(base_name)})")
+        try:
+            base = builtin(base_name)
+        except InputError as exc:
+            raise InputError(field=f"{path}.base", reason=exc.reason) from None
+    table.setdefault("name", name)
+    return _load_dataclass(cls, table, f"{path}.", base)
+
+
+def _scenario(table: dict) -> tuple[float | None, tuple[tuple[str, Any], ...]]:
+    hints = typing.get_type_hints(Scenario)
+    for key in table:
+        if key not in SCENARIO_KEYS:
+            hint = " (speeds are given in km/h: speed_kmh)" if key == "speed" else ""
+            raise InputError(field=f"scenario.{key}", reason=f"unknown key{hint}; expected one of {list(SCENARIO_KEYS)}")
+    speed_kmh = _convert(table["speed_kmh"], float, "scenario.speed_kmh", None) if "speed_kmh" in table else None
+    settings = {k: _convert(v, hints[k], f"scenario.{k}", None) for k, v in table.items() if k != "speed_kmh"}
+    try:  # validate now; a placeholder speed stands in when the file gives none
+        Scenario.at_kmh(speed_kmh if speed_kmh is not None else 1.0, **settings)
+    except InputError as exc:
+        raise exc.within(prefix="scenario.") from None
+    return speed_kmh, tuple(settings.items())
+
+
+def _load_dataclass(cls, table: dict, path: str, base=None):
+    hints = typing.get_type_hints(cls)
+    known = [f.name for f in dataclasses.fields(cls)]
+    for key in table:
+        if key not in known:
+            raise InputError(field=f"{path}{key}", reason=f"unknown key; expected one of {known}")
+    values = {key: _convert(raw, hints[key], f"{path}{key}", getattr(base, key, None)) for key, raw in table.items()}
+    if base is not None:
+        for group in EXCLUSIVE.get(cls, ()):
+            if any(k in table for k in group):
+                values.update({k: None for k in group if k not in table})
+        build = lambda: dataclasses.replace(base, **values)  # noqa: E731
+    else:
+        for f in dataclasses.fields(cls):
+            if f.name not in values and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise InputError(field=f"{path}{f.name}", reason="missing (required)")
+        build = lambda: cls(**values)  # noqa: E731
+    try:
+        return build()
+    except InputError as exc:
+        raise exc.within(prefix=path) from None
+
+
+def _convert(value: Any, tp: Any, path: str, base: Any) -> Any:
+    """``value`` read from TOML as type ``tp`` (a field annotation); ``base`` is the value it overrides."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        (tp,) = [a for a in typing.get_args(tp) if a is not type(None)]
+        return _convert(value, tp, path, base)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise InputError(field=path, reason=f"expected a table (got {_kind(value)})")
+        return _load_dataclass(tp, value, f"{path}.", base)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise InputError(field=path, reason=f"expected an array (got {_kind(value)})")
+        if len(args) == 2 and args[1] is Ellipsis:
+            args = (args[0],) * len(value)
+        elif len(value) != len(args):
+            raise InputError(field=path, reason=f"expected {len(args)} values (got {len(value)})")
+        return tuple(_convert(v, a, f"{path}[{i}]", None) for i, (v, a) in enumerate(zip(value, args)))
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(field=path, reason=f"expected a number (got {_kind(value)})")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(field=path, reason=f"expected a whole number (got {_kind(value)})")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise InputError(field=path, reason=f"expected a string (got {_kind(value)})")
+        return value
+    raise TypeError(f"{path}: unsupported field type {tp!r}")  # a model field type this loader lacks
+
+
+def _kind(value: Any) -> str:
+    kinds = {bool: "a boolean", str: "a string", int: "a whole number", float: "a number", list: "an array",
+             dict: "a table"}
+    text = json.dumps(value, default=str) if not isinstance(value, dict) else "{...}"
+    return f"{kinds.get(type(value), type(value).__name__)} {text[:40]}"
+
+
+def _syntax_field(text: str, message: str) -> str:
+    """Best guess of the dotted key on the line a TOML syntax error points at."""
+    match = re.search(r"line (\d+)", message)
+    if not match:
+        return "toml"
+    lines = text.splitlines()
+    number = int(match.group(1))
+    table = ""
+    for line in lines[: number - 1]:
+        header = re.match(r"\s*\[\[?\s*([^\]]+?)\s*\]\]?\s*(#.*)?$", line)
+        if header:
+            table = header.group(1)
+    current = lines[number - 1] if 0 < number <= len(lines) else ""
+    key = re.match(r"\s*([A-Za-z0-9_.\-\"']+)\s*=", current)
+    parts = [p for p in (table, key.group(1).strip("\"'") if key else "") if p]
+    return ".".join(parts) + f" (line {number})" if parts else f"line {number}"
+
+
+if __name__ == "__main__":  # python -m pcopt.model.toml_io NAME  ->  a model file to start from
+    builtin = sys.argv[1] if len(sys.argv) > 1 else "benchmark"
+    print(dump(catenary=builtin_catenary(builtin), pantograph=builtin_pantograph(builtin)), end="")
