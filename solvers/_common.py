@@ -1,0 +1,85 @@
+"""Pieces shared by the single-objective-capable drivers (PSSA, BO): the unit cube, the
+scalar cost of an evaluation, the feasibility-first order and never-repeat proposals.
+
+All helpers are pure functions of their inputs, so driver states stay plain values.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import numpy as np
+
+from pcopt.errors import InputError
+from pcopt.problem import Evaluation, Problem, Status
+
+
+class UnitCube:
+    """The map u in [0, 1]^n <-> x = lower + u (upper - lower), and the snapped design key."""
+
+    def __init__(self, problem: Problem):
+        self.problem = problem
+        self.lower = problem.lower
+        self.span = problem.upper - problem.lower
+
+    def to_x(self, u: np.ndarray) -> np.ndarray:
+        return self.lower + np.clip(u, 0.0, 1.0) * self.span
+
+    def to_u(self, x: np.ndarray) -> np.ndarray:
+        return (np.asarray(x, dtype=float) - self.lower) / self.span
+
+    def key(self, u: np.ndarray) -> tuple[float, ...]:
+        """The design ``u`` stands for: x snapped to the variables' resolutions."""
+        return self.problem.snap(self.to_x(u))
+
+    def unseen(self, u: np.ndarray, seen: set, rng: np.random.Generator, *, max_tries: int = 50) -> np.ndarray:
+        """``u`` itself if its snapped design is new, else the nearest new design found by
+        jittering with a growing radius (a uniform random design as the last resort)."""
+        candidate = np.clip(u, 0.0, 1.0)
+        for attempt in range(max_tries):
+            if self.key(candidate) not in seen:
+                return candidate
+            radius = 1e-3 * 2.0 ** min(attempt, 10)
+            candidate = np.clip(u + rng.normal(0.0, radius, size=u.shape), 0.0, 1.0)
+        while self.key(candidate) in seen:  # the grid is far larger than any budget
+            candidate = rng.uniform(size=u.shape)
+        return candidate
+
+
+def scalariser(problem: Problem, *, objective: str, weights: Sequence[float]) -> Callable[[Evaluation], float]:
+    """The scalar cost of an evaluation: one named objective, a weighted sum of all of them,
+    or the only objective of a single-objective problem. Failed evaluations cost +inf."""
+    names = [o.name for o in problem.objectives]
+    if objective and weights:
+        raise InputError(field="driver.weights", reason="give either driver.objective or driver.weights, not both")
+    if weights:
+        if len(weights) != len(names) or not all(isinstance(w, (int, float)) and not isinstance(w, bool)
+                                                 and math.isfinite(w) and w >= 0 for w in weights):
+            raise InputError(field="driver.weights",
+                             reason=f"must be {len(names)} finite numbers >= 0, one per objective {names} (got {weights!r})")
+        if sum(weights) <= 0:
+            raise InputError(field="driver.weights", reason="at least one weight must be > 0")
+        w = np.asarray(weights, dtype=float)
+        return lambda e: float(np.dot(w, e.objectives)) if e.status is Status.OK else math.inf
+    if objective:
+        if objective not in names:
+            raise InputError(field="driver.objective", reason=f"unknown objective {objective!r}; the problem has {names}")
+        index = names.index(objective)
+    elif len(names) == 1:
+        index = 0
+    else:
+        raise InputError(field="driver.objective",
+                         reason=f"this driver is single-objective: name one of {names} or give driver.weights")
+    return lambda e: float(e.objectives[index]) if e.status is Status.OK else math.inf
+
+
+def violation(evaluation: Evaluation) -> float:
+    """Total constraint violation sum(max(g_j, 0)); +inf for a failed evaluation."""
+    if evaluation.status is not Status.OK:
+        return math.inf
+    return float(sum(max(g, 0.0) for g in evaluation.constraints))
+
+
+def rank_key(cost: float, viol: float) -> tuple[int, float]:
+    """Feasibility-first order (Deb): feasible designs by cost, before infeasible ones by violation."""
+    return (0, cost) if viol <= 0.0 else (1, viol)
