@@ -1,0 +1,97 @@
+"""Contact-force figures: filtered force against position, one panel per pantograph, supports
+and span numbers marked, the analysis section shaded, F_m and σ of each run in the legend."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ..model.scenario import KMH
+from ..results import SimulationResult
+from ._common import BENCHMARK_COLOUR, DESIGN_COLOUR, SERIES_COLOURS, mark_supports, new_figure, save, styled
+
+ANALYSIS_COLOUR = "#ffd54f"
+
+
+def run_label(label: str, result: SimulationResult, pantograph: int) -> str:
+    """``label: F_m = .. N, σ = .. N`` for one pantograph of ``result``."""
+    stats = result.pantographs[pantograph].stats
+    return f"{label}: F$_m$ = {stats.mean:.1f} N, σ = {stats.std:.1f} N"
+
+
+@styled
+def plot_simulation(result: SimulationResult, path: str | Path | None = None, *, label: str = "filtered",
+                    title: str | None = None):
+    """The filtered (and, faintly, the raw) contact force of one run. Returns the figure, saved to
+    ``path`` if given. This is what ``pcopt simulate --plot FILE.png`` draws."""
+    fig = _force_figure({label: result}, raw=True)
+    fig.suptitle(title or _run_title(result))
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+@styled
+def plot_force_comparison(results: Mapping[str, SimulationResult], path: str | Path | None = None, *,
+                          title: str | None = None):
+    """The filtered force of several runs (label -> result, e.g. the chosen design then
+    ``benchmark``) on shared panels, one per pantograph. Returns the figure, saved if ``path``."""
+    if not results:
+        raise ValueError("no simulation to plot")
+    counts = {len(r.pantographs) for r in results.values()}
+    if len(counts) != 1:
+        raise ValueError(f"the runs have different numbers of pantographs: {sorted(counts)}")
+    fig = _force_figure(results, raw=False)
+    first = next(iter(results.values()))
+    fig.suptitle(title or f"contact force at {first.speed / KMH:.0f} km/h")
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def _force_figure(results: Mapping[str, SimulationResult], *, raw: bool):
+    first = next(iter(results.values()))
+    n_panels = len(first.pantographs)
+    fig = new_figure(8.0, 1.2 + 2.6 * n_panels)
+    axes = fig.subplots(n_panels, 1, squeeze=False, sharex=True)[:, 0]
+    colours = _colours(list(results))
+    for p, ax in enumerate(axes):
+        a, b = first.analysis_section
+        ax.axvspan(a, b, color=ANALYSIS_COLOUR, alpha=0.25, zorder=0, label=f"analysis section ({a:.0f}-{b:.0f} m)")
+        for (label, result), colour in zip(results.items(), colours):
+            run = result.pantographs[p]
+            if raw:
+                ax.plot(run.position, run.force_raw, color="0.75", linewidth=0.4, zorder=1, label="raw")
+            ax.plot(run.position, run.force_filtered, color=colour, linewidth=1.0, zorder=2,
+                    label=run_label(label, result, p))
+            ax.axhline(run.stats.mean, color=colour, linewidth=0.6, linestyle="--", zorder=1)
+        mark_supports(ax, first.support_x, label_spans=p == 0)
+        ax.set_ylabel(f"pantograph {p + 1}\ncontact force (N)" if n_panels > 1 else "contact force (N)")
+        ax.legend(loc="lower right", fontsize=7, framealpha=0.9, ncols=1)
+        _limits(ax, results, p)
+    axes[-1].set_xlabel("pantograph position along the line (m)  -  dotted: supports, numbers: spans")
+    return fig
+
+
+def _limits(ax, results: Mapping[str, SimulationResult], p: int) -> None:
+    """Horizontal: the catenary; vertical: the filtered forces with a margin (raw extremes may be clipped)."""
+    first = next(iter(results.values()))
+    support = np.asarray(first.support_x, dtype=float)
+    ax.set_xlim(support[0], support[-1])
+    filtered = np.concatenate([r.pantographs[p].force_filtered for r in results.values()])
+    low, high = float(np.min(filtered)), float(np.max(filtered))
+    pad = 0.15 * max(high - low, 1.0)
+    ax.set_ylim(low - pad, high + pad)
+
+
+def _colours(labels) -> list[str]:
+    spare = iter(SERIES_COLOURS[2:] * 4)
+    return [BENCHMARK_COLOUR if "benchmark" in label.lower() else DESIGN_COLOUR if i == 0 else next(spare)
+            for i, label in enumerate(labels)]
+
+
+def _run_title(result: SimulationResult) -> str:
+    wave = result.wave
+    return (f"contact force at {result.speed / KMH:.0f} km/h  (max uplift at supports {1e3 * result.max_uplift:.1f} mm, "
+            f"c = {wave.wave_speed:.0f} m/s, v/c = {wave.speed_ratio:.2f})")
