@@ -1,0 +1,161 @@
+"""``pcopt simulate`` (one run, readable summary or one JSON object) and ``pcopt validate``
+(EN 50318:2002 at 250 and 300 km/h, exit code 1 if any quantity is outside its range)."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from ..errors import InputError, PcoptError
+from ..model import KMH, builtin_catenary, builtin_pantograph
+from ..model.builtins import CATENARIES, PANTOGRAPHS
+from ..model.toml_io import ModelFile, load
+
+DEFAULT_MODEL = "en50318-2002"  # built-in catenary and pantograph when neither the file nor an option names one
+OPTION_OF = {"speed": "--speed", "n_pantographs": "--pantographs", "pantograph_spacing": "--spacing",
+             "static_uplift": "--uplift"}
+
+
+def add_parsers(subparsers) -> None:
+    sim = subparsers.add_parser("simulate", help="simulate pantographs running along a catenary",
+                                description="Simulate pantographs running along a catenary and print the "
+                                            "contact-force statistics (forces in N).")
+    sim.add_argument("model", nargs="?", metavar="MODEL.toml", help="model file (see studies/models/example_catenary.toml)")
+    sim.add_argument("--catenary", metavar="NAME", choices=sorted(CATENARIES),
+                     help=f"built-in catenary ({', '.join(sorted(CATENARIES))}); default {DEFAULT_MODEL}")
+    sim.add_argument("--pantograph", metavar="NAME", choices=sorted(PANTOGRAPHS),
+                     help=f"built-in pantograph ({', '.join(sorted(PANTOGRAPHS))}); default {DEFAULT_MODEL}")
+    sim.add_argument("--speed", type=float, metavar="KMH", help="train speed, km/h (required unless MODEL.toml sets it)")
+    sim.add_argument("--uplift", type=float, metavar="N", help="static uplift force, N (replaces the pantograph's)")
+    sim.add_argument("--pantographs", type=int, metavar="N", help="number of pantographs (default 1)")
+    sim.add_argument("--spacing", type=float, metavar="M", help="distance between pantographs, m (default 200)")
+    sim.add_argument("--json", action="store_true", help="print exactly one JSON object instead of the summary")
+    sim.add_argument("--plot", metavar="FILE.png", help="save contact force against position to FILE.png")
+    sim.set_defaults(func=run_simulate)
+
+    val = subparsers.add_parser("validate", help="run the EN 50318:2002 reference case at 250 and 300 km/h",
+                                description="Run the built-in en50318-2002 catenary and pantograph at 250 and 300 km/h "
+                                            "with one parameter set; exit code 1 if any quantity is outside its range.")
+    val.add_argument("--json", action="store_true", help="print exactly one JSON object instead of the table")
+    val.set_defaults(func=run_validate)
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    from ..metrics import wave_indicators
+    from ..simulator import simulate
+
+    model = load(args.model) if args.model else ModelFile(source="<command line>")
+    catenary = _pick(model.catenary, args.catenary, builtin_catenary, "catenary", model.source)
+    pantograph = _pick(model.pantograph, args.pantograph, builtin_pantograph, "pantograph", model.source)
+    if args.uplift is not None:
+        pantograph = _from_options(lambda: dataclasses.replace(pantograph, static_uplift=args.uplift))
+    if args.speed is None and model.speed_kmh is None:
+        raise InputError(field="--speed", reason="required (or set scenario.speed_kmh in MODEL.toml)")
+    overrides = {k: v for k, v in (("n_pantographs", args.pantographs), ("pantograph_spacing", args.spacing)) if v is not None}
+    scenario = _from_options(lambda: model.scenario(args.speed, **overrides))
+    try:
+        wave_indicators(catenary, scenario.speed)  # the catenary barrier, before any work
+    except InputError as exc:
+        if args.speed is None:
+            raise InputError(field="scenario.speed_kmh", reason=exc.reason, source=model.source) from None
+        raise InputError(field="--speed", reason=exc.reason) from None
+    plot_path = _plot_path(args.plot)
+
+    result = simulate(catenary, pantograph, scenario)
+    if args.json:
+        print(json.dumps(simulation_json(result), allow_nan=False))
+    else:
+        print(simulation_summary(result, catenary, pantograph, scenario))
+    if plot_path is not None:
+        try:
+            from ..plots.force import plot_simulation
+        except ImportError as exc:
+            raise PcoptError(f"--plot: plotting is not available ({exc})") from None
+        plot_simulation(result, plot_path)
+        print(f"plot saved to {plot_path}", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    from ..standards import validate_en50318
+
+    report = validate_en50318()
+    print(json.dumps(report.as_dict(), allow_nan=False) if args.json else validation_table(report))
+    return 0 if report.passed else 1
+
+
+def simulation_json(result) -> dict:
+    """The ``--json`` object: speed (km/h), wall time (s), statistics per pantograph (N), uplift (mm), wave."""
+    return {"speed_kmh": round(result.speed / KMH, 9), "wall_s": result.wall_s,
+            "pantographs": [p.stats.as_dict() for p in result.pantographs],
+            "max_uplift_mm": 1e3 * result.max_uplift, "wave": result.wave.as_dict()}
+
+
+STAT_ROWS = (("mean", "mean", "N"), ("std", "std (N-1)", "N"), ("stat_max", "statistical max", "N"),
+             ("stat_min", "statistical min", "N"), ("max", "actual max", "N"), ("min", "actual min", "N"),
+             ("contact_loss_pct", "contact loss", "%"))
+
+
+def simulation_summary(result, catenary, pantograph, scenario) -> str:
+    wave = result.wave
+    first, last = result.analysis_section
+    lines = [f"catenary {catenary.name!r}: {catenary.n_spans} spans of {catenary.span_length:g} m;  "
+             f"pantograph {pantograph.name!r}: {len(pantograph.stages)} masses, uplift {pantograph.static_uplift:g} N",
+             f"speed {result.speed / KMH:.1f} km/h;  wave speed {wave.wave_speed / KMH:.1f} km/h (v/c = {wave.speed_ratio:.3f}), "
+             f"C_r = {wave.reflection:.3f}, alpha = {wave.doppler:.3f}, gamma = {wave.amplification:.3f}",
+             f"contact force filtered at {scenario.filter_cutoff:g} Hz over {first:.1f}-{last:.1f} m",
+             f"  {'':<17}{'':>4}" + "".join(f"{'pantograph ' + str(i + 1):>14}" for i in range(len(result.pantographs)))]
+    for key, label, unit in STAT_ROWS:
+        lines.append(f"  {label:<17}{unit:>4}" + "".join(f"{p.stats.as_dict()[key]:14.1f}" for p in result.pantographs))
+    lines.append(f"max uplift at a support: {1e3 * result.max_uplift:.1f} mm")
+    lines.append(f"wall time: {result.wall_s:.3f} s")
+    return "\n".join(lines)
+
+
+def validation_table(report) -> str:
+    from ..standards import UNITS
+
+    cases = report.cases
+    lines = [f"{report.standard}: built-in en50318-2002 catenary and pantograph, one parameter set",
+             f"{'quantity':<18}{'unit':<5}" + "".join(f"{f'{c.speed_kmh:g} km/h':>12}{'range':>15}    " for c in cases)]
+    for i, check in enumerate(cases[0].checks):
+        row = f"{check.name:<18}{UNITS[check.name]:<5}"
+        for case in cases:
+            c = case.checks[i]
+            row += f"{c.value:12.1f}{f'[{c.range.low:g}, {c.range.high:g}]':>15} {'ok ' if c.passed else 'OUT'}"
+        lines.append(row.rstrip())
+    failures = report.failures
+    n_total = sum(len(c.checks) for c in cases)
+    lines.append(f"all {n_total} quantities inside their ranges" if not failures else
+                 f"{len(failures)} of {n_total} outside: " + ", ".join(f"{c.name} at {v:g} km/h" for v, c in failures))
+    lines.append("wall time: " + ", ".join(f"{c.wall_s:.3f} s at {c.speed_kmh:g} km/h" for c in cases))
+    return "\n".join(lines)
+
+
+def _pick(from_file, name, builtin, what: str, source: str):
+    if from_file is not None and name is not None:
+        raise InputError(field=f"--{what}", reason=f"{source} already describes the {what}; give one or the other")
+    return from_file if from_file is not None else builtin(name or DEFAULT_MODEL)
+
+
+def _from_options(build):
+    """``build()``, with errors about values given on the command line named by their option."""
+    try:
+        return build()
+    except InputError as exc:
+        if exc.source is None and exc.field in OPTION_OF:
+            raise InputError(field=OPTION_OF[exc.field], reason=exc.reason) from None
+        raise
+
+
+def _plot_path(plot: str | None) -> Path | None:
+    if plot is None:
+        return None
+    path = Path(plot)
+    if path.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise InputError(field="--plot", reason=f"{plot!r} must end in .png, .pdf or .svg")
+    if not path.parent.is_dir():
+        raise InputError(field="--plot", reason=f"folder {str(path.parent)!r} does not exist")
+    return path
