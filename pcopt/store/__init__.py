@@ -1,0 +1,37 @@
+"""The result store (single source of truth: studies, evaluations, checkpoints).
+
+Notebook use::
+
+    from pcopt.store import open_store
+    store = open_store("results/nsga2_160kmh.sqlite", create=False)
+    [s.name for s in store.studies()]
+    df = store.evaluations_frame("nsga2_160kmh")   # one row per evaluation
+    front = store.pareto_frame("nsga2_160kmh")     # feasible non-dominated rows
+    store.summary("nsga2_160kmh")                  # counts: evaluated / simulated / cached / failed
+
+The contract every backend keeps is written on :class:`pcopt.store.base.Store`.
+"""
+from __future__ import annotations
+
+import os
+
+from .base import (FINISHED, RUNNING, Checkpoint, Link, Store, StoreError, StudyEvaluation, StudyLockedError,
+                   StudyRecord, StudySummary)
+from .frames import evaluations_frame, pareto_frame, pareto_mask
+from .memory import MemoryStore
+from .sqlite import SQLiteStore
+
+__all__ = ["open_store", "Store", "SQLiteStore", "MemoryStore", "StudyRecord", "StudyEvaluation", "StudySummary",
+           "Link", "Checkpoint", "StoreError", "StudyLockedError", "RUNNING", "FINISHED", "evaluations_frame",
+           "pareto_frame", "pareto_mask"]
+
+MEMORY_PREFIX = "memory://"
+
+
+def open_store(location: str | os.PathLike, *, create: bool = True) -> Store:
+    """The store at ``location``: a SQLite file path, or ``memory://NAME`` for an in-memory store
+    shared by every handle of that name in this process. ``create=False``: the file must exist."""
+    text = os.fspath(location)
+    if text.startswith(MEMORY_PREFIX):
+        return MemoryStore(text[len(MEMORY_PREFIX):] or None)
+    return SQLiteStore(text, create=create)

@@ -1,0 +1,276 @@
+"""The result store: studies, evaluations, study <-> evaluation links, driver checkpoints.
+
+Contract (every backend; ``tests/test_store.py`` checks it on each one)
+-----------------------------------------------------------------------
+* **Evaluations are immutable and keyed.** ``put`` writes an evaluation *and* its link in one
+  transaction: a reader sees the whole evaluation (x, objectives, constraints, metrics,
+  status, error, wall time) or nothing. A key is written once; a later ``put`` of the same key
+  is ignored (first write wins: equal keys mean equal inputs, so equal results).
+* **Durability.** Once ``put`` / ``link`` / ``save_checkpoint`` returns, the data survives a
+  kill of the writing process (SIGKILL included). (SQLite: WAL, synchronous=NORMAL; a power
+  cut may lose the last transactions, never corrupt the file.)
+* **Links** record which study, driver and generation asked for which evaluation, and whether
+  the result was simulated for that study (``cached=False``) or found in the store
+  (``cached=True``). They are insert-only; the first link of a (study, key) wins.
+* **Checkpoints.** ``save_checkpoint(study, round, state)`` atomically replaces the study's
+  previous checkpoint; ``load_checkpoint`` returns the latest whole one (``state`` is pickled).
+  The checkpoint of round r reflects every evaluation told up to generation r; links of a
+  later generation may be partial (a run in progress or killed).
+* **One writer per study.** Writing links, checkpoints or status for a study requires holding
+  its writer lock (``with store.writer(study): ...``); a second writer — another process or
+  another store object — is refused with :class:`StudyLockedError`. A lock dies with its
+  process (SIGKILL included), so a dead writer never blocks a resume. Evaluations themselves
+  may be put by any writer, and different studies may be written at the same time.
+* **Readers** never block the writer and may read at any time; every link they see refers to
+  a stored evaluation.
+
+Read API for notebooks: :meth:`Store.evaluations_frame`, :meth:`Store.pareto_frame`,
+:meth:`Store.summary` (pandas DataFrames / plain values; see :mod:`pcopt.store.frames`).
+"""
+from __future__ import annotations
+
+import contextlib
+import pickle
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Iterator, Mapping, Sequence
+
+from ..errors import PcoptError
+from ..problem import Evaluation, Variable
+
+RUNNING = "running"
+FINISHED = "finished"
+
+
+class StudyLockedError(PcoptError):
+    """Another writer holds the study."""
+
+
+class StoreError(PcoptError):
+    """The store cannot be used (missing file, newer schema, unheld lock, ...)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class StudyRecord:
+    """A study as stored: what it optimises and how, and how far it got."""
+
+    name: str
+    problem: str
+    problem_id: str  # hash of problem name + settings + simulator version (see pcopt.evaluator)
+    driver: str
+    spec: Mapping[str, Any]  # the parsed study file (with --set overrides), JSON-able
+    spec_text: str  # the study file as written
+    spec_hash: str  # hash of the parts of ``spec`` that change results
+    variables: tuple[Variable, ...]
+    objectives: tuple[str, ...]
+    constraints: tuple[str, ...] = ()
+    reference_x: tuple[float, ...] | None = None  # benchmark design, if the problem has one
+    status: str = RUNNING
+    elapsed_s: float = 0.0  # s, wall time of all runs so far
+    created: float = field(default_factory=time.time)  # unix time, s
+    updated: float = field(default_factory=time.time)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Link:
+    """Which study, driver and generation asked for an evaluation."""
+
+    study: str
+    driver: str
+    generation: int
+    cached: bool  # True: found in the store; False: simulated for this study
+
+
+@dataclass(frozen=True, kw_only=True)
+class StudyEvaluation:
+    """An evaluation as seen from one study (``seq``: order in which the study first asked for it)."""
+
+    evaluation: Evaluation
+    generation: int
+    driver: str
+    cached: bool
+    seq: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class Checkpoint:
+    round: int
+    state: Any
+    created: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class StudySummary:
+    """Counts over the distinct evaluations linked to a study."""
+
+    n_evaluations: int
+    n_simulated: int  # simulated for this study
+    n_cached: int  # found in the store (another study, or an earlier run)
+    n_failed: int
+    n_feasible: int
+
+
+class Store(ABC):
+    """Base of all backends. Public methods check the contract; subclasses fill the ``_hooks``."""
+
+    location: str = ""
+
+    def __init__(self) -> None:
+        self._held: dict[str, Any] = {}  # study -> backend lock handle
+
+    # -- studies --------------------------------------------------------------------------
+    def create_study(self, record: StudyRecord) -> StudyRecord:
+        """Insert ``record`` (the writer lock must be held); returns the stored record."""
+        self._require_writer(record.name)
+        if self.study(record.name) is not None:
+            raise StoreError(f"study {record.name!r} already exists in {self.location}")
+        self._insert_study(record)
+        return record
+
+    def study(self, name: str) -> StudyRecord | None:
+        return self._study(name)
+
+    def studies(self) -> list[StudyRecord]:
+        """Every study, in creation order."""
+        return self._studies()
+
+    def set_status(self, name: str, status: str, *, elapsed_s: float) -> None:
+        """Set ``status`` (RUNNING / FINISHED) and the total wall time ``elapsed_s`` (s)."""
+        self._require_writer(name)
+        self._set_status(name, status, float(elapsed_s), time.time())
+
+    # -- evaluations -----------------------------------------------------------------------
+    def put(self, evaluation: Evaluation, *, problem: str, problem_id: str, link: Link | None = None) -> bool:
+        """Write ``evaluation`` (with ``evaluation.key`` set) and its link in one transaction.
+        Returns False when the key was already stored (the stored one is kept)."""
+        if not evaluation.key:
+            raise StoreError("an evaluation needs its key before it is stored")
+        if link is not None:
+            self._require_writer(link.study)
+        return self._put(evaluation, problem, problem_id, link, time.time())
+
+    def link(self, keys: Sequence[str], *, study: str, driver: str, generation: int, cached: bool = True) -> None:
+        """Link already stored evaluations to ``study`` (cache hits), in one transaction."""
+        self._require_writer(study)
+        self._link(list(keys), Link(study=study, driver=driver, generation=generation, cached=cached), time.time())
+
+    def get(self, key: str) -> Evaluation | None:
+        return self.get_many([key]).get(key)
+
+    def get_many(self, keys: Iterable[str]) -> dict[str, Evaluation]:
+        """The stored evaluations among ``keys``, by key."""
+        return self._get_many(list(dict.fromkeys(keys)))
+
+    def study_evaluations(self, name: str) -> list[StudyEvaluation]:
+        """Evaluations linked to study ``name``, in the order it first asked for them."""
+        return self._study_evaluations(name)
+
+    def problem_evaluations(self, problem_id: str) -> list[Evaluation]:
+        """Every stored evaluation of a problem (same name, settings, simulator), oldest first."""
+        return self._problem_evaluations(problem_id)
+
+    # -- checkpoints -----------------------------------------------------------------------
+    def save_checkpoint(self, study: str, round: int, state: Any) -> None:
+        """Replace the study's checkpoint with ``state`` (pickled) after ``round``."""
+        self._require_writer(study)
+        self._save_checkpoint(study, int(round), pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL), time.time())
+
+    def load_checkpoint(self, study: str) -> Checkpoint | None:
+        row = self._load_checkpoint(study)
+        if row is None:
+            return None
+        round_, blob, created = row
+        return Checkpoint(round=round_, state=pickle.loads(blob), created=created)
+
+    # -- writer lock -----------------------------------------------------------------------
+    @contextlib.contextmanager
+    def writer(self, study: str) -> Iterator[None]:
+        """Hold the writer lock of ``study`` for the block; raises StudyLockedError if taken."""
+        if study in self._held:
+            raise StudyLockedError(f"study {study!r} in {self.location} is already being written by this process")
+        self._held[study] = self._acquire(study)
+        try:
+            yield
+        finally:
+            self._release(study, self._held.pop(study))
+
+    def writer_active(self, study: str) -> bool:
+        """True while some writer (any process) holds ``study``."""
+        return study in self._held or self._probe(study)
+
+    def _require_writer(self, study: str) -> None:
+        if study not in self._held:
+            raise StoreError(f"writing study {study!r} needs its writer lock (use `with store.writer(name):`)")
+
+    # -- read API (pandas) -----------------------------------------------------------------
+    def evaluations_frame(self, study: str):
+        """One row per evaluation of ``study``; see :func:`pcopt.store.frames.evaluations_frame`."""
+        from .frames import evaluations_frame
+
+        return evaluations_frame(self, study)
+
+    def pareto_frame(self, study: str):
+        """The feasible non-dominated rows of :meth:`evaluations_frame`, sorted by the first objective."""
+        from .frames import pareto_frame
+
+        return pareto_frame(self.evaluations_frame(study), self._record(study).objectives)
+
+    def summary(self, study: str) -> StudySummary:
+        self._record(study)
+        rows = self.study_evaluations(study)
+        return StudySummary(n_evaluations=len(rows), n_simulated=sum(not r.cached for r in rows),
+                            n_cached=sum(r.cached for r in rows),
+                            n_failed=sum(r.evaluation.status.value == "failed" for r in rows),
+                            n_feasible=sum(r.evaluation.feasible for r in rows))
+
+    def _record(self, study: str) -> StudyRecord:
+        record = self.study(study)
+        if record is None:
+            known = [s.name for s in self.studies()]
+            raise StoreError(f"no study {study!r} in {self.location}; studies: {known}")
+        return record
+
+    def close(self) -> None:
+        """Release held locks and close the backend."""
+        for study in list(self._held):
+            self._release(study, self._held.pop(study))
+        self._close()
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- hooks -----------------------------------------------------------------------------
+    @abstractmethod
+    def _insert_study(self, record: StudyRecord) -> None: ...
+    @abstractmethod
+    def _study(self, name: str) -> StudyRecord | None: ...
+    @abstractmethod
+    def _studies(self) -> list[StudyRecord]: ...
+    @abstractmethod
+    def _set_status(self, name: str, status: str, elapsed_s: float, now: float) -> None: ...
+    @abstractmethod
+    def _put(self, evaluation: Evaluation, problem: str, problem_id: str, link: Link | None, now: float) -> bool: ...
+    @abstractmethod
+    def _link(self, keys: list[str], link: Link, now: float) -> None: ...
+    @abstractmethod
+    def _get_many(self, keys: list[str]) -> dict[str, Evaluation]: ...
+    @abstractmethod
+    def _study_evaluations(self, name: str) -> list[StudyEvaluation]: ...
+    @abstractmethod
+    def _problem_evaluations(self, problem_id: str) -> list[Evaluation]: ...
+    @abstractmethod
+    def _save_checkpoint(self, study: str, round: int, blob: bytes, now: float) -> None: ...
+    @abstractmethod
+    def _load_checkpoint(self, study: str) -> tuple[int, bytes, float] | None: ...
+    @abstractmethod
+    def _acquire(self, study: str) -> Any: ...
+    @abstractmethod
+    def _release(self, study: str, handle: Any) -> None: ...
+    @abstractmethod
+    def _probe(self, study: str) -> bool: ...
+    def _close(self) -> None:
+        """Close connections (default: nothing)."""

@@ -1,0 +1,65 @@
+"""pandas views of a store for notebooks, plots and the CLI, and Pareto helpers.
+
+Columns of :func:`evaluations_frame`, one row per evaluation of a study, in the order the
+study first asked for them:
+
+``key, seq, generation, driver, cached, status, feasible, error, wall_s``, then one column per
+variable (problem units), per objective and per constraint (g <= 0 feasible), named as the
+problem names them, then the metrics under their own names (``metric.<name>`` if a metric
+name is already taken). Failed evaluations have +inf objectives and constraints.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+LINK_COLUMNS = ("key", "seq", "generation", "driver", "cached", "status", "feasible", "error", "wall_s")
+
+
+def pareto_mask(objectives: np.ndarray) -> np.ndarray:
+    """Boolean mask of the non-dominated rows of ``objectives`` (n, m), all minimised.
+    Of rows with equal objective vectors only the first is kept."""
+    F = np.asarray(objectives, dtype=float)
+    mask = np.zeros(len(F), dtype=bool)
+    if len(F) == 0:
+        return mask
+    order = np.lexsort(F.T[::-1])  # lexicographic, stable: a later row never dominates an earlier one
+    front: list[int] = []
+    for i in order:
+        if not front or not np.any(np.all(F[front] <= F[i], axis=1)):
+            front.append(i)
+    mask[front] = True
+    return mask
+
+
+def evaluations_frame(store, study: str) -> pd.DataFrame:
+    """Every evaluation linked to ``study`` as a DataFrame (columns: module docstring)."""
+    record = store._record(study)
+    names_x = [v.name for v in record.variables]
+    names_f, names_g = list(record.objectives), list(record.constraints)
+    taken = set(LINK_COLUMNS) | set(names_x) | set(names_f) | set(names_g)
+    rows = []
+    for row in store.study_evaluations(study):
+        ev = row.evaluation
+        data = {"key": ev.key, "seq": row.seq, "generation": row.generation, "driver": row.driver,
+                "cached": row.cached, "status": ev.status.value, "feasible": ev.feasible, "error": ev.error,
+                "wall_s": ev.wall_s}
+        data.update(zip(names_x, ev.x))
+        data.update(zip(names_f, ev.objectives))
+        data.update(zip(names_g, ev.constraints))
+        data.update({(f"metric.{k}" if k in taken else k): v for k, v in ev.metrics.items()})
+        rows.append(data)
+    columns = list(LINK_COLUMNS) + names_x + names_f + names_g
+    frame = pd.DataFrame(rows, columns=None if rows else columns)
+    return frame[columns + [c for c in frame.columns if c not in columns]]
+
+
+def pareto_frame(frame: pd.DataFrame, objectives: Sequence[str]) -> pd.DataFrame:
+    """The feasible, non-dominated rows of an :func:`evaluations_frame`, sorted by the first objective."""
+    feasible = frame[frame["feasible"].astype(bool)] if len(frame) else frame
+    if len(feasible) == 0:
+        return feasible.copy()
+    front = feasible[pareto_mask(feasible[list(objectives)].to_numpy(dtype=float))]
+    return front.sort_values(list(objectives), kind="stable").reset_index(drop=True)

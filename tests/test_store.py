@@ -1,0 +1,264 @@
+"""Store contract (pcopt.store.base), one suite over every backend; SQLite specifics at the end."""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import uuid
+
+import numpy as np
+import pytest
+
+from pcopt.problem import Evaluation, Status, Variable
+from pcopt.store import (FINISHED, Link, MemoryStore, SQLiteStore, StoreError, StudyLockedError, StudyRecord,
+                         open_store, pareto_mask)
+
+
+@pytest.fixture(params=["sqlite", "memory"])
+def location(request, tmp_path):
+    """A fresh store location; ``open_store(location)`` gives another handle on the same store."""
+    if request.param == "sqlite":
+        return str(tmp_path / "store.sqlite")
+    return f"memory://{uuid.uuid4().hex}"
+
+
+@pytest.fixture
+def store(location):
+    with open_store(location) as s:
+        yield s
+
+
+def record(name="s1", problem_id="p1", **kw) -> StudyRecord:
+    return StudyRecord(name=name, problem="zdt1", problem_id=problem_id, driver="nsga2", spec={"study": {"name": name}},
+                       spec_text="[study]\n", spec_hash="h", objectives=("f1", "f2"), constraints=("g",),
+                       variables=(Variable(name="a", lower=0.0, upper=1.0, unit="m", resolution=0.01),
+                                  Variable(name="b", lower=-1.0, upper=2.0)), **kw)
+
+
+def ev(key, x=(0.1, 0.2), f=(1.0, 2.0), g=(-1.0,), **kw) -> Evaluation:
+    return Evaluation(key=key, x=x, objectives=f, constraints=g, **kw)
+
+
+def test_put_get_round_trips_exact_values(store):
+    original = ev("k1", x=(0.1 + 0.2, 1e-300), f=(1 / 3, 2.5e7), metrics={"std_160kmh": math.pi}, wall_s=0.123)
+    assert store.put(original, problem="zdt1", problem_id="p1") is True
+    failed = ev("k2", f=(math.inf, math.inf), g=(math.inf,), status=Status.FAILED, error="diverged at t = 1 s")
+    store.put(failed, problem="zdt1", problem_id="p1")
+    got = store.get_many(["k1", "k2", "missing"])
+    assert set(got) == {"k1", "k2"}
+    assert got["k1"] == original
+    assert got["k2"] == failed and not got["k2"].feasible
+    assert store.get("missing") is None
+
+
+def test_first_write_of_a_key_wins(store):
+    store.put(ev("k", f=(1.0, 1.0)), problem="zdt1", problem_id="p1")
+    assert store.put(ev("k", f=(9.0, 9.0)), problem="zdt1", problem_id="p1") is False
+    assert store.get("k").objectives == (1.0, 1.0)
+
+
+def test_put_needs_a_key(store):
+    with pytest.raises(StoreError, match="key"):
+        store.put(ev(""), problem="zdt1", problem_id="p1")
+
+
+def test_links_are_insert_only_and_counted(store):
+    with store.writer("s1"):
+        store.create_study(record())
+        store.put(ev("a"), problem="zdt1", problem_id="p1", link=Link(study="s1", driver="nsga2", generation=0, cached=False))
+        store.put(ev("b", status=Status.FAILED, f=(math.inf,) * 2, g=(math.inf,), error="x"), problem="zdt1",
+                  problem_id="p1", link=Link(study="s1", driver="nsga2", generation=0, cached=False))
+        store.put(ev("c", g=(1.0,)), problem="zdt1", problem_id="p1")  # stored by someone else: a cache hit later
+        store.link(["c", "a"], study="s1", driver="nsga2", generation=1)  # "a" already linked: kept as generation 0
+        rows = store.study_evaluations("s1")
+    assert [(r.evaluation.key, r.generation, r.cached) for r in rows] == [("a", 0, False), ("b", 0, False), ("c", 1, True)]
+    assert [r.seq for r in rows] == sorted(r.seq for r in rows)
+    summary = store.summary("s1")
+    assert (summary.n_evaluations, summary.n_simulated, summary.n_cached, summary.n_failed, summary.n_feasible) == \
+        (3, 2, 1, 1, 1)
+
+
+def test_links_refer_to_stored_evaluations_and_existing_studies(store):
+    with store.writer("s1"):
+        store.create_study(record())
+        with pytest.raises(StoreError):
+            store.link(["nope"], study="s1", driver="nsga2", generation=0)
+    with store.writer("ghost"):
+        with pytest.raises(StoreError):
+            store.put(ev("k"), problem="zdt1", problem_id="p1", link=Link(study="ghost", driver="d", generation=0, cached=False))
+
+
+def test_study_writes_need_the_writer_lock(store):
+    with pytest.raises(StoreError, match="writer lock"):
+        store.create_study(record())
+    with store.writer("s1"):
+        store.create_study(record())
+    store.put(ev("k"), problem="zdt1", problem_id="p1")  # evaluations alone need no lock
+    for write in (lambda: store.link(["k"], study="s1", driver="d", generation=0),
+                  lambda: store.save_checkpoint("s1", 0, {}),
+                  lambda: store.set_status("s1", FINISHED, elapsed_s=1.0),
+                  lambda: store.put(ev("k2"), problem="zdt1", problem_id="p1",
+                                    link=Link(study="s1", driver="d", generation=0, cached=False))):
+        with pytest.raises(StoreError, match="writer lock"):
+            write()
+
+
+def test_second_writer_is_refused_until_the_first_releases(store, location):
+    other = open_store(location)
+    try:
+        with store.writer("s1"):
+            assert other.writer_active("s1") and store.writer_active("s1")
+            with pytest.raises(StudyLockedError, match="s1"):
+                with other.writer("s1"):
+                    pass
+            with pytest.raises(StudyLockedError):
+                with store.writer("s1"):
+                    pass
+            with other.writer("s2"):  # another study may be written at the same time
+                pass
+        assert not other.writer_active("s1")
+        with other.writer("s1"):
+            pass
+    finally:
+        other.close()
+
+
+def test_another_handle_reads_what_was_written(store, location):
+    with store.writer("s1"):
+        store.create_study(record())
+        store.put(ev("k"), problem="zdt1", problem_id="p1", link=Link(study="s1", driver="d", generation=3, cached=False))
+    with open_store(location) as reader:
+        assert [r.evaluation.key for r in reader.study_evaluations("s1")] == ["k"]
+        assert reader.study("s1").variables == record().variables
+
+
+def test_studies_and_status(store):
+    with store.writer("s1"), store.writer("s2"):
+        store.create_study(record("s1", reference_x=(0.5, 0.5)))
+        store.create_study(record("s2"))
+        with pytest.raises(StoreError, match="already exists"):
+            store.create_study(record("s1"))
+        store.set_status("s1", FINISHED, elapsed_s=12.5)
+    names = [s.name for s in store.studies()]
+    assert names == ["s1", "s2"]
+    s1 = store.study("s1")
+    assert (s1.status, s1.elapsed_s, s1.reference_x) == (FINISHED, 12.5, (0.5, 0.5))
+    assert s1.spec == {"study": {"name": "s1"}} and s1.constraints == ("g",)
+    assert store.study("nope") is None
+    with pytest.raises(StoreError, match="no study"):
+        store.summary("nope")
+
+
+def test_checkpoint_replaced_atomically(store):
+    assert store.load_checkpoint("s1") is None
+    with store.writer("s1"):
+        store.create_study(record())
+        store.save_checkpoint("s1", 0, {"rng": np.arange(3), "n": 1})
+        state = {"rng": np.arange(5), "n": 2}
+        store.save_checkpoint("s1", 1, state)
+        state["n"] = 99  # the store keeps a copy, not the live object
+    cp = store.load_checkpoint("s1")
+    assert cp.round == 1 and cp.state["n"] == 2 and list(cp.state["rng"]) == [0, 1, 2, 3, 4]
+
+
+def test_problem_evaluations_filter_by_problem_id(store):
+    store.put(ev("a"), problem="zdt1", problem_id="p1")
+    store.put(ev("b"), problem="zdt1", problem_id="p2")
+    store.put(ev("c"), problem="zdt1", problem_id="p1")
+    assert sorted(e.key for e in store.problem_evaluations("p1")) == ["a", "c"]
+
+
+def test_frames(store):
+    with store.writer("s1"):
+        store.create_study(record())
+        points = {"a": (1.0, 3.0), "b": (2.0, 2.0), "c": (2.0, 2.5), "d": (0.5, 0.5), "e": (3.0, 1.0)}
+        for key, f in points.items():
+            g = (1.0,) if key == "d" else (-1.0,)  # d dominates all but is infeasible
+            store.put(ev(key, x=(f[0] / 10, f[1] / 10), f=f, g=g, metrics={"a": 7.0, "m": 1.0}), problem="zdt1",
+                      problem_id="p1", link=Link(study="s1", driver="nsga2", generation=0, cached=False))
+    df = store.evaluations_frame("s1")
+    assert list(df.columns[:14]) == ["key", "seq", "generation", "driver", "cached", "status", "feasible", "error",
+                                     "wall_s", "a", "b", "f1", "f2", "g"]
+    assert "metric.a" in df.columns and "m" in df.columns  # metric "a" collides with variable "a"
+    assert df.loc[df.key == "c", "f2"].item() == 2.5 and df.loc[df.key == "d", "feasible"].item() == False  # noqa: E712
+    front = store.pareto_frame("s1")
+    assert list(front.key) == ["a", "b", "e"]
+
+
+def test_empty_frames_have_columns(store):
+    with store.writer("s1"):
+        store.create_study(record())
+    assert "f1" in store.evaluations_frame("s1").columns and store.pareto_frame("s1").empty
+
+
+def test_pareto_mask_matches_brute_force():
+    rng = np.random.default_rng(3)
+    F = np.round(rng.random((300, 3)), 1)  # many ties and duplicates
+    mask = pareto_mask(F)
+    for i in range(len(F)):
+        dominated = np.any(np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1))
+        assert mask[i] <= (not dominated)
+    # exactly one representative of every distinct non-dominated vector
+    nd = {tuple(F[i]) for i in range(len(F))
+          if not np.any(np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1))}
+    assert sorted(map(tuple, F[mask])) == sorted(nd)
+
+
+# -- SQLite specifics ---------------------------------------------------------------------------
+def test_sqlite_uses_wal_and_a_schema_version(tmp_path):
+    path = tmp_path / "s.sqlite"
+    SQLiteStore(path).close()
+    db = sqlite3.connect(path)
+    assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    assert db.execute("SELECT version FROM schema_version").fetchone()[0] == 1
+    db.execute("UPDATE schema_version SET version = 99")
+    db.commit()
+    db.close()
+    with pytest.raises(StoreError, match="schema version 99"):
+        SQLiteStore(path)
+
+
+def test_sqlite_missing_file_without_create(tmp_path):
+    with pytest.raises(StoreError, match="no store"):
+        open_store(tmp_path / "nope.sqlite", create=False)
+
+
+HOLD_LOCK = textwrap.dedent("""
+    import sys, time
+    from pcopt.store import SQLiteStore
+    store = SQLiteStore(sys.argv[1])
+    with store.writer("s1"):
+        print("locked", flush=True)
+        time.sleep(60)
+""")
+
+
+def test_sqlite_lock_held_by_another_process_and_freed_by_sigkill(tmp_path):
+    path = tmp_path / "s.sqlite"
+    child = subprocess.Popen([sys.executable, "-c", HOLD_LOCK, str(path)], stdout=subprocess.PIPE, text=True,
+                             cwd=os.path.dirname(os.path.dirname(__file__)))
+    try:
+        assert child.stdout.readline().strip() == "locked"
+        store = SQLiteStore(path)
+        with pytest.raises(StudyLockedError, match=f"pid {child.pid}"):
+            with store.writer("s1"):
+                pass
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait(timeout=10)
+        with store.writer("s1"):  # the dead writer's lock is gone: resume is possible
+            assert store.writer_active("s1")
+        store.close()
+    finally:
+        if child.poll() is None:
+            child.kill()
+        child.stdout.close()
+
+
+def test_memory_stores_without_a_name_are_separate():
+    a, b = MemoryStore(), MemoryStore()
+    a.put(ev("k"), problem="zdt1", problem_id="p1")
+    assert b.get("k") is None and a.get("k") is not None
