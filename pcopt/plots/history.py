@@ -24,17 +24,19 @@ class StudyTrace:
     """The evaluations of one study in the order they were asked for."""
 
     name: str
+    problem: str  # studies of the same problem share a panel
     objectives: tuple[str, ...]
     values: np.ndarray  # (n_evaluations, n_objectives), inf when failed
     feasible: np.ndarray  # (n_evaluations,) bool
     unit: str = ""
 
     @classmethod
-    def from_frame(cls, name: str, frame: pd.DataFrame, objectives: Sequence[str], *, unit: str = "") -> "StudyTrace":
+    def from_frame(cls, name: str, frame: pd.DataFrame, objectives: Sequence[str], *, problem: str = "",
+                   unit: str = "") -> "StudyTrace":
         """From a frame with a ``feasible`` column and the objective columns, rows in evaluation order."""
         values = frame[list(objectives)].to_numpy(dtype=float)
         feasible = frame["feasible"].to_numpy(dtype=bool) & np.all(np.isfinite(values), axis=1)
-        return cls(name=name, objectives=tuple(objectives), values=values, feasible=feasible, unit=unit)
+        return cls(name=name, problem=problem, objectives=tuple(objectives), values=values, feasible=feasible, unit=unit)
 
 
 def best_so_far(values: np.ndarray, feasible: np.ndarray) -> np.ndarray:
@@ -78,23 +80,24 @@ def default_reference_point(traces: Sequence[StudyTrace]) -> np.ndarray:
 @styled
 def plot_history(traces: Sequence[StudyTrace], path: str | Path | None = None, *,
                  reference_point: Sequence[float] | None = None, title: str | None = None):
-    """One panel per objective set (studies of the same problem share a panel and a reference
-    point); a curve per study. Returns the figure, saved to ``path`` if given."""
+    """One panel per problem (its studies share the panel and the reference point); a curve per study. Returns the figure, saved to ``path`` if given."""
     if not traces:
         raise ValueError("no study to plot")
-    groups: dict[tuple[str, ...], list[StudyTrace]] = {}
+    groups: dict[tuple, list[StudyTrace]] = {}
     for trace in traces:
-        groups.setdefault(trace.objectives, []).append(trace)
+        groups.setdefault((trace.problem, trace.objectives), []).append(trace)
     fig = new_figure(5.2 * len(groups), 3.8)
     axes = fig.subplots(1, len(groups), squeeze=False)[0]
     colour = iter(SERIES_COLOURS * (1 + len(traces) // len(SERIES_COLOURS)))
-    for ax, (objectives, members) in zip(axes, groups.items()):
+    for ax, ((problem, objectives), members) in zip(axes, groups.items()):
+        heading = f"{problem}: " if problem else ""
         unit = members[0].unit
         if len(objectives) == 1:
             for trace in members:
                 curve = best_so_far(trace.values[:, 0], trace.feasible)
                 _draw(ax, curve, trace, next(colour))
             ax.set_ylabel(f"best feasible {axis_label(objectives[0], unit)}")
+            ax.set_title(f"{heading}best {display_name(objectives[0])} so far")
         else:
             ref = np.asarray(reference_point if reference_point is not None else default_reference_point(members))
             for trace in members:
@@ -102,10 +105,9 @@ def plot_history(traces: Sequence[StudyTrace], path: str | Path | None = None, *
             hv_unit = f" ({unit}$^{len(objectives)}$)" if unit else ""
             ax.set_ylabel(f"hypervolume{hv_unit}")
             names = ", ".join(f"{display_name(o)} = {r:.4g}" for o, r in zip(objectives, ref))
-            ax.text(0.98, 0.02, f"reference point: {names}", transform=ax.transAxes, ha="right", va="bottom",
-                    fontsize=7, color="0.35")
+            ax.set_title(f"{heading}hypervolume of " + " and ".join(display_name(o) for o in objectives)
+                         + f"\nreference point {names}")
         ax.set_xlabel("evaluations")
-        ax.set_title(" vs ".join(display_name(o) for o in objectives))
         ax.legend(loc="best")
     if title:
         fig.suptitle(title)

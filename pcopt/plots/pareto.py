@@ -112,7 +112,7 @@ def plot_pareto(frame: pd.DataFrame, objectives: Sequence[str], path: str | Path
                 label=f"Pareto front ({len(front)})")
     if reference is not None:
         ax.scatter([reference[fx]], [reference[fy]], s=90, marker="*", color=BENCHMARK_COLOUR, zorder=5,
-                   label=f"{reference_label} ({nx} = {reference[fx]:.3g} {unit}, {ny} = {reference[fy]:.3g} {unit})")
+                   label=f"{reference_label} ({nx} = {_value(reference[fx], unit)}, {ny} = {_value(reference[fy], unit)})")
     if highlight is None and len(front):
         highlight = str(front["key"].iloc[knee_index(front[[fx, fy]].to_numpy(dtype=float))])
     if highlight is not None:
@@ -120,8 +120,8 @@ def plot_pareto(frame: pd.DataFrame, objectives: Sequence[str], path: str | Path
         if len(chosen):
             row = chosen.iloc[0]
             ax.scatter([row[fx]], [row[fy]], s=110, facecolors="none", edgecolors=DESIGN_COLOUR, linewidths=2.0,
-                       zorder=6, label=f"{highlight_label}, key {highlight[:8]} ({nx} = {row[fx]:.3g} {unit}, "
-                                       f"{ny} = {row[fy]:.3g} {unit})")
+                       zorder=6, label=f"{highlight_label}, key {highlight[:8]} ({nx} = {_value(row[fx], unit)}, "
+                                       f"{ny} = {_value(row[fy], unit)})")
     hidden = _set_limits(ax, feasible[[fx, fy]], ok[[fx, fy]], reference, (fx, fy))
     if len(failed):
         ax.scatter([], [], marker="s", s=12, color=FAILED_COLOUR, label=f"failed ({len(failed)}, no objectives)")
@@ -160,3 +160,7 @@ def _set_limits(ax, core: pd.DataFrame, everything: pd.DataFrame, reference, nam
     ax.set_ylim(low[1], high[1])
     inside = np.all((every >= low) & (every <= high), axis=1)
     return int(np.count_nonzero(~inside))
+
+
+def _value(value: float, unit: str) -> str:
+    return f"{value:.3g} {unit}" if unit else f"{value:.3g}"

@@ -1,0 +1,165 @@
+"""``pcopt plot pareto|force|history|design|catenary``: figures from a study store or a model.
+
+Every sub-command writes one image (``-o FILE.png``; .pdf and .svg work too) and prints its
+path. ``--design`` takes an evaluation key (or a unique prefix, as ``pcopt show`` prints it) or
+``knee`` (the knee of the feasible front, rule in :mod:`pcopt.plots.pareto`).
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import InputError
+from ..model.builtins import CATENARIES
+
+
+def add_parsers(subparsers) -> None:
+    plot = subparsers.add_parser("plot", help="draw figures of a study store or of a catenary",
+                                 description="Draw figures of a study store or of a catenary (headless; images only).")
+    sub = plot.add_subparsers(dest="figure", metavar="FIGURE")
+    sub.required = True
+
+    def figure(name: str, help_text: str, func, *, store: bool = True, study: str | None = "one"):
+        parser = sub.add_parser(name, help=help_text, description=help_text)
+        if store:
+            parser.add_argument("store", metavar="STORE", help="study store (SQLite file written by pcopt study)")
+        if study == "one":
+            parser.add_argument("--study", metavar="NAME", help="study name (default: the store's only study)")
+        elif study == "many":
+            parser.add_argument("--study", metavar="NAME", action="append", dest="studies",
+                                help="study to include (repeat for several; default: every study in the store)")
+        parser.add_argument("-o", "--output", metavar="FILE.png", required=True, help="image file to write")
+        parser.set_defaults(func=func)
+        return parser
+
+    figure("pareto", "every evaluation (feasible, infeasible, failed), the Pareto front, the benchmark and the knee",
+           run_pareto)
+    force = figure("force", "filtered contact force against position for a design and the benchmark, "
+                            "one panel per pantograph (re-simulates both)", run_force)
+    force.add_argument("--design", metavar="KEY|knee", default="knee", help="evaluation key (or prefix) or 'knee' (default)")
+    force.add_argument("--speed", metavar="KMH", type=float,
+                       help="speed to simulate, km/h (default: the study's first speed)")
+    figure("history", "best-so-far objective or hypervolume against evaluations, studies side by side",
+           run_history, study="many")
+    design = figure("design", "a design's variables against the benchmark, normalised to the bounds", run_design)
+    design.add_argument("--design", metavar="KEY|knee", default="knee", help="evaluation key (or prefix) or 'knee' (default)")
+    cat = figure("catenary", "static shape of a catenary: wires, droppers, pre-sag (vertical scale exaggerated)",
+                 run_catenary, store=False, study=None)
+    cat.add_argument("model", nargs="?", metavar="MODEL.toml", help="model file with a [catenary] table")
+    cat.add_argument("--catenary", metavar="NAME", choices=sorted(CATENARIES),
+                     help=f"built-in catenary ({', '.join(sorted(CATENARIES))}); default benchmark")
+    cat.add_argument("--span", metavar="N", type=int, help="span shown in detail (1-based; default the central one)")
+
+
+def _output(args) -> Path:
+    from ..plots._common import output_path
+
+    path = output_path(args.output, field="--output")
+    if not path.parent.is_dir():
+        raise InputError(field="--output", reason=f"folder {str(path.parent)!r} does not exist")
+    return path
+
+
+def _done(path: Path) -> int:
+    print(f"figure saved to {path}")
+    return 0
+
+
+def run_pareto(args: argparse.Namespace) -> int:
+    from ..plots import sources
+    from ..plots.pareto import plot_pareto
+
+    path = _output(args)
+    with sources.open_readonly(args.store) as store:
+        study = sources.load_study(store, args.study)
+        if len(study.objectives) != 2:
+            raise InputError(field="--study", reason=f"study {study.name!r} has {len(study.objectives)} objectives; "
+                                                     "the Pareto figure needs two (use `pcopt plot history`)")
+        plot_pareto(study.frame, study.objectives, path, unit=sources.objective_unit(study),
+                    reference=sources.reference_objectives(study, store),
+                    title=f"study {study.name}: {len(study.frame)} evaluations")
+    return _done(path)
+
+
+def run_design(args: argparse.Namespace) -> int:
+    from ..plots import sources
+    from ..plots.design import plot_design
+
+    path = _output(args)
+    with sources.open_readonly(args.store) as store:
+        study = sources.load_study(store, args.study)
+        key = sources.choose_design(study, args.design)
+        designs = {_design_label(args.design, key): sources.design_x(study, key)}
+        reference = sources.reference_x(study)
+        if reference is not None:
+            designs["benchmark"] = reference
+        plot_design(study.variables, designs, path, title=f"study {study.name}: design {key[:12]}")
+    return _done(path)
+
+
+def run_history(args: argparse.Namespace) -> int:
+    from ..plots import sources
+    from ..plots.history import StudyTrace, plot_history
+
+    path = _output(args)
+    with sources.open_readonly(args.store) as store:
+        names = args.studies or sources.study_names(store)
+        if not names:
+            raise InputError(field="STORE", reason=f"{args.store!r} holds no study")
+        traces = []
+        for name in names:
+            study = sources.load_study(store, name)
+            traces.append(StudyTrace.from_frame(study.name, study.frame, study.objectives, problem=study.record.problem,
+                                                unit=sources.objective_unit(study)))
+        plot_history(traces, path)
+    return _done(path)
+
+
+def run_force(args: argparse.Namespace) -> int:
+    from ..plots import sources
+    from ..plots.force import plot_force_comparison
+
+    path = _output(args)
+    with sources.open_readonly(args.store) as store:
+        study = sources.load_study(store, args.study)
+        key = sources.choose_design(study, args.design)
+        x = sources.design_x(study, key)
+        reference = sources.reference_x(study)
+    problem = sources.make_study_problem(study)
+    speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
+    results = {_design_label(args.design, key): sources.simulate_design(problem, x, speed)}
+    if reference is not None:
+        results["benchmark"] = sources.simulate_design(problem, reference, speed)
+    plot_force_comparison(results, path, title=f"study {study.name}: contact force at {speed:g} km/h")
+    return _done(path)
+
+
+def run_catenary(args: argparse.Namespace) -> int:
+    from ..model import builtin_catenary
+    from ..model.toml_io import load
+    from ..plots.catenary import plot_catenary
+    from ..simulator import static_shape
+
+    path = _output(args)
+    scenario = None
+    if args.model:
+        if args.catenary:
+            raise InputError(field="--catenary", reason=f"{args.model} already describes the catenary; give one or the other")
+        model = load(args.model)
+        if model.catenary is None:
+            raise InputError(field="catenary", source=args.model, reason="the file has no [catenary] table")
+        catenary = model.catenary
+        if model.speed_kmh is not None:
+            scenario = model.scenario()
+    else:
+        catenary = builtin_catenary(args.catenary or "benchmark")
+    if args.span is not None and not 1 <= args.span <= catenary.n_spans:
+        raise InputError(field="--span", reason=f"span {args.span} does not exist (the catenary has {catenary.n_spans})")
+    shape = static_shape(catenary, scenario)
+    plot_catenary(shape, path, span=args.span, title=f"catenary {catenary.name!r}: static shape, "
+                                                      f"{catenary.n_spans} spans of {catenary.span_length:g} m")
+    return _done(path)
+
+
+def _design_label(which: str, key: str) -> str:
+    return f"knee ({key[:8]})" if which == "knee" else f"design {key[:8]}"

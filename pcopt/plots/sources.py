@@ -1,0 +1,178 @@
+"""What the figures need from a store: a study's evaluations, its benchmark, a chosen design,
+and the problem rebuilt from the study's stored settings (to re-simulate a design)."""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Mapping
+
+import pandas as pd
+
+from ..errors import InputError, PcoptError
+from ..problem import Problem
+
+KNEE = "knee"
+
+
+@dataclass(frozen=True, kw_only=True)
+class StudyData:
+    """One study as the figures see it."""
+
+    name: str
+    record: object  # pcopt.store.StudyRecord
+    frame: pd.DataFrame  # pcopt.store.frames.evaluations_frame, evaluation order
+
+    @property
+    def objectives(self) -> tuple[str, ...]:
+        return tuple(self.record.objectives)
+
+    @property
+    def variables(self):
+        return tuple(self.record.variables)
+
+
+def open_readonly(path: str | os.PathLike):
+    """The existing store at ``path`` (an error naming the path if there is none)."""
+    from ..store import open_store
+
+    text = os.fspath(path)
+    if not text.startswith("memory://") and not os.path.isfile(text):
+        raise InputError(field="STORE", reason=f"{text!r}: no such store file")
+    return open_store(text, create=False)
+
+
+def study_names(store) -> list[str]:
+    return [s.name for s in store.studies()]
+
+
+def load_study(store, name: str | None) -> StudyData:
+    """The study ``name``; with None, the store's only study."""
+    names = study_names(store)
+    if name is None:
+        if len(names) != 1:
+            raise InputError(field="--study", reason=f"the store holds {len(names)} studies, name one of {names}")
+        name = names[0]
+    record = store.study(name)
+    if record is None:
+        raise InputError(field="--study", reason=f"no study {name!r} in {store.location}; studies: {names}")
+    return StudyData(name=name, record=record, frame=store.evaluations_frame(name))
+
+
+def choose_design(study: StudyData, which: str) -> str:
+    """The key of ``which``: ``knee`` (see :mod:`pcopt.plots.pareto`) or a key / unique key prefix."""
+    from .pareto import knee_key, pareto_front
+
+    if which == KNEE:
+        if len(study.objectives) == 1:  # single objective: the best feasible design is the natural pick
+            front = pareto_front(study.frame, study.objectives)
+            if not len(front):
+                raise InputError(field="--design", reason=f"study {study.name!r} has no feasible design yet")
+            return str(front["key"].iloc[0])
+        if not len(pareto_front(study.frame, study.objectives)):
+            raise InputError(field="--design", reason=f"study {study.name!r} has no feasible design yet")
+        return knee_key(study.frame, study.objectives)
+    keys = study.frame["key"].astype(str)
+    matches = keys[keys.str.startswith(which)] if which else keys.iloc[0:0]
+    if len(matches) == 1:
+        return str(matches.iloc[0])
+    reason = (f"no evaluation of study {study.name!r} has a key starting with {which!r}" if not len(matches)
+              else f"{len(matches)} keys start with {which!r}; give more characters")
+    raise InputError(field="--design", reason=reason + " (or use 'knee')")
+
+
+def design_x(study: StudyData, key: str) -> tuple[float, ...]:
+    row = study.frame[study.frame["key"].astype(str) == key].iloc[0]
+    return tuple(float(row[v.name]) for v in study.variables)
+
+
+def design_row(study: StudyData, key: str) -> pd.Series:
+    return study.frame[study.frame["key"].astype(str) == key].iloc[0]
+
+
+def reference_x(study: StudyData) -> tuple[float, ...] | None:
+    """The benchmark design stored with the study (None if the problem has none)."""
+    ref = study.record.reference_x
+    return None if ref is None else tuple(float(v) for v in ref)
+
+
+def reference_row(study: StudyData, store=None) -> pd.Series | None:
+    """The stored evaluation of the benchmark design, if the study or the store has one."""
+    ref = reference_x(study)
+    if ref is None:
+        return None
+    snapped = [v.snap(r) for v, r in zip(study.variables, ref)]
+    frame = study.frame
+    if len(frame):
+        same = pd.Series(True, index=frame.index)
+        for v, value in zip(study.variables, snapped):
+            same &= (frame[v.name] - value).abs() <= 0.5 * v.resolution
+        if same.any():
+            return frame[same].iloc[0]
+    if store is not None:
+        evaluation = _stored_reference(store, study, snapped)
+        if evaluation is not None:
+            row = {"key": evaluation.key, "status": evaluation.status.value, "feasible": evaluation.feasible}
+            row.update(zip([v.name for v in study.variables], evaluation.x))
+            row.update(zip(study.objectives, evaluation.objectives))
+            row.update(zip(study.record.constraints, evaluation.constraints))
+            return pd.Series(row)
+    return None
+
+
+def _stored_reference(store, study: StudyData, snapped):
+    """The benchmark's evaluation under the study's evaluation key, if the evaluator stored one."""
+    try:
+        from ..evaluator import evaluation_key
+    except ImportError:
+        return None
+    try:
+        key = evaluation_key(make_study_problem(study), snapped)
+    except Exception:  # noqa: BLE001 - a figure without the benchmark is still a figure
+        return None
+    return store.get(key)
+
+
+def reference_objectives(study: StudyData, store=None) -> Mapping[str, float] | None:
+    row = reference_row(study, store)
+    if row is None or str(row["status"]) != "ok":
+        return None
+    values = {o: float(row[o]) for o in study.objectives}
+    return values if all(math.isfinite(v) for v in values.values()) else None
+
+
+def make_study_problem(study: StudyData) -> Problem:
+    """The problem instance rebuilt from the study's stored (parsed) settings."""
+    from ..problem import make_problem
+
+    spec = study.record.spec
+    problem_table = dict(spec.get("problem", {})) if isinstance(spec, Mapping) else {}
+    problem_table.pop("name", None)
+    return make_problem(study.record.problem, problem_table)
+
+
+def objective_unit(study: StudyData) -> str:
+    """The objectives' unit when the problem gives all of them the same one (N for the catenary problems)."""
+    try:
+        problem = make_study_problem(study)
+    except PcoptError:  # a unit is a nicety: a figure without one is still right
+        return ""
+    units = {o.unit for o in problem.objectives}
+    return units.pop() if len(units) == 1 else ""
+
+
+def study_speeds(problem: Problem) -> tuple[float, ...]:
+    """The speeds (km/h) the problem simulates each design at."""
+    speeds = getattr(problem, "speeds_kmh", None)
+    if not speeds:
+        raise PcoptError(f"problem {problem.name!r} does not simulate at a speed: it has no contact force to plot")
+    return tuple(float(v) for v in speeds)
+
+
+def simulate_design(problem: Problem, x, speed_kmh: float):
+    """The :class:`pcopt.results.SimulationResult` of design ``x`` at ``speed_kmh`` through the
+    problem's public API (the same models the study evaluated)."""
+    simulate = getattr(problem, "simulate", None)
+    if simulate is None:
+        raise PcoptError(f"problem {problem.name!r} cannot re-simulate a design (it has no simulate(x, speed_kmh))")
+    return simulate(tuple(float(v) for v in x), float(speed_kmh))
