@@ -1,23 +1,145 @@
 """Public simulator API: model description in, results out. Pure function of frozen inputs.
 
-(Interface fixed; implementation in progress in pcopt.fem.)
+Run layout (assumptions, the same for every model and speed): the trailing pantograph starts
+at mid-span of the first span in static contact; the others lead it at the given spacing. The
+run ends when the trailing pantograph is ``END_MARGIN_S`` past the analysis section, so that
+the zero-phase filter and the uplift of the last support are settled.
 """
 from __future__ import annotations
 
+import math
+import time
+
+import numpy as np
+
+from . import metrics
+from .errors import InputError, SimulationError
+from .fem import band
+from .fem.assemble import constrain
+from .fem.dynamics import integrate
+from .fem.initial import influence_pad, initial_state, pantograph_matrices
+from .fem.mesh import build_mesh
+from .fem.static import StaticState, design_dropper_lengths, equilibrium
 from .model import Catenary, Pantograph, Scenario
-from .results import SimulationResult, StaticShape
+from .results import PantographResult, SimulationResult, StaticShape
+
+END_MARGIN_S = 0.3  # s of travel past the analysis section
+NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally stable, no numerical damping)
+
+
+def _static(catenary: Catenary, scenario: Scenario):
+    mesh = build_mesh(catenary, scenario.element_length, scenario.messenger_element_length)
+    if catenary.dropper_lengths is not None:
+        lengths = np.tile(np.asarray(catenary.dropper_lengths, float), catenary.n_spans)
+    else:
+        lengths = design_dropper_lengths(catenary, mesh)
+    return mesh, equilibrium(catenary, mesh, lengths)
+
+
+def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
+    asm = state.assembly
+    dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
+    return StaticShape(x_contact=mesh.x_contact, z_contact=state.q[mesh.dof_contact],
+                       x_messenger=mesh.x_messenger, z_messenger=state.q[mesh.dof_messenger],
+                       dropper_x=mesh.dropper_x, dropper_lengths=state.dropper_lengths,
+                       dropper_tensions=state.dropper_tensions, contact_height_at_droppers=state.q[dc],
+                       support_x=mesh.support_x, steady_arm_force=state.steady_arm_force)
+
+
+def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> StaticShape:
+    """Non-linear static equilibrium of ``catenary`` (no pantograph), meshed as ``scenario`` says."""
+    scenario = scenario or Scenario(speed=1.0)
+    mesh, state = _static(catenary, scenario)
+    return _shape(catenary, mesh, state)
 
 
 def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> SimulationResult:
     """Simulate ``scenario.n_pantographs`` copies of ``pantograph`` running along ``catenary``.
 
-    Raises :class:`pcopt.errors.InputError` for inputs the model cannot accept (e.g. a speed
-    at or above the wave speed) and :class:`pcopt.errors.SimulationError` when the
+    Raises :class:`InputError` for inputs the model cannot accept (a speed at or above the
+    wave speed, a line too short for the pantographs) and :class:`SimulationError` when the
     integration diverges (naming time and position).
     """
-    raise NotImplementedError("simulator under construction")
+    start = time.perf_counter()
+    v, dt = scenario.speed, scenario.dt
+    c = catenary.wave_speed()
+    if v >= c:
+        raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
+                         f"{c * 3.6:.1f} km/h (the catenary barrier)")
+    first, last = scenario.spans_analysed(catenary.n_spans)
+    section = ((first - 1) * catenary.span_length, last * catenary.span_length)
+    x_start = 0.5 * catenary.span_length
+    x_end = section[1] + END_MARGIN_S * v
+    lead = (scenario.n_pantographs - 1) * scenario.pantograph_spacing
+    if section[0] < x_start:
+        raise InputError(field="analysis_spans", reason="the analysis section must start after span 1 (the run-in)")
+    if x_end + lead > catenary.length - 1e-6:
+        raise InputError(field="pantograph_spacing", reason=f"the leading pantograph would run off the "
+                         f"{catenary.length:.0f} m line before the trailing one leaves the analysis section; "
+                         "model more spans or reduce the spacing")
+    mesh, state = _static(catenary, scenario)
+    asm = state.assembly
+    a0 = 1.0 / (NEWMARK_BETA * dt * dt)
+    a1 = NEWMARK_GAMMA / (NEWMARK_BETA * dt)
+    a2 = 1.0 / (NEWMARK_BETA * dt)
+    keff = constrain(asm.K + a0 * asm.M + a1 * asm.C, asm.end_dofs)
+    L = band.cholesky(keff)
+    pad = influence_pad(L, mesh)
+    x0 = x_start + scenario.pantograph_spacing * np.arange(scenario.n_pantographs)[::-1]
+    pan = pantograph_matrices(pantograph, v, a0, a1)
+    z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]])
+    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness)
+    Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
+    n_steps = int(math.ceil((x_end - x_start) / (v * dt)))
+    n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
+    force = np.zeros((n_steps + 1, n_p))
+    xs = np.zeros((n_steps + 1, n_p))
+    force[0], xs[0] = init.force, x0
+    dropper = np.zeros((n_steps + 1, n_d))
+    dropper[0] = asm.dropper_stiffness * np.maximum(0.0, state.dropper_elongation + init.dropper_delta)
+    uplift = np.zeros((n_steps + 1, n_sup))
+    sup_dofs = asm.support_dofs[:, 0]
+    uplift[0] = init.u[sup_dofs]
+    u, y = init.u.copy(), init.y.copy()
+    vel, acc = np.zeros_like(u), np.zeros_like(u)
+    yv, ya = np.zeros_like(y), np.zeros_like(y)
+    consts = np.array([a0, a1, a2, dt])
+    bad = integrate(L, keff, asm.M, asm.C, asm.end_dofs, state.q, mesh.x_contact, mesh.dof_contact, consts,
+                    asm.dropper_dofs[:, 0].copy(), asm.dropper_dofs[:, 1].copy(), asm.dropper_stiffness,
+                    state.dropper_elongation, Zd, Zd_lo, pan.Kinv, pan.M, pan.C, pan.force, x0, v, z_ref,
+                    scenario.contact_stiffness, pad, n_steps, u, vel, acc, y, yv, ya,
+                    init.active.copy(), init.slack.copy(), force, xs, dropper, sup_dofs.copy(), uplift)
+    if bad >= 0:
+        raise SimulationError("the time integration diverged (non-finite or runaway state)",
+                              time=bad * dt, position=float(x0[-1] + v * bad * dt))
+    t = np.arange(n_steps + 1) * dt
+    results = []
+    for p in range(n_p):
+        raw = force[:, p]
+        filtered = metrics.lowpass(raw, dt, scenario.filter_cutoff)
+        inside = (xs[:, p] >= section[0]) & (xs[:, p] <= section[1])
+        results.append(PantographResult(time=t, position=xs[:, p].copy(), force_raw=raw.copy(),
+                                        force_filtered=filtered, in_analysis=inside,
+                                        stats=metrics.contact_force_stats(raw, filtered, inside)))
+    in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
+    max_uplift = float(np.max(uplift[:, in_section]))
+    return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x,
+                            support_uplift=uplift, dropper_x=mesh.dropper_x, dropper_force=dropper,
+                            analysis_section=section, max_uplift=max_uplift, static=_shape(catenary, mesh, state),
+                            wave=metrics.wave_indicators(catenary, v), wall_s=time.perf_counter() - start)
 
 
-def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> StaticShape:
-    """Non-linear static equilibrium of ``catenary`` (no pantograph)."""
-    raise NotImplementedError("simulator under construction")
+def _dropper_windows(keff: np.ndarray, dropper_dofs: np.ndarray, pad: int):
+    """Windowed responses to a unit pair of dropper forces (+1 on the contact wire, -1 on the messenger)."""
+    n = keff.shape[1]
+    width = int(np.max(np.abs(dropper_dofs[:, 0] - dropper_dofs[:, 1]))) + 2 * pad + 1
+    Z = np.zeros((len(dropper_dofs), width))
+    lo_all = np.zeros(len(dropper_dofs), dtype=np.int64)
+    vals = np.array([1.0, -1.0])
+    for j, (dc, dm) in enumerate(dropper_dofs):
+        lo = max(0, min(dc, dm) - pad)
+        hi = min(n - 1, max(dc, dm) + pad)
+        z = band.window_solve(keff, lo, hi, np.array([dc, dm], dtype=np.int64), vals)
+        Z[j, : len(z)] = z
+        lo_all[j] = lo
+    return Z, lo_all

@@ -1,0 +1,1 @@
+"""Finite-element core: mesh, element matrices, banded assembly, static shape, time integration."""

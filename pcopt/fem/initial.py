@@ -1,0 +1,118 @@
+"""Pantograph matrices, the static start with the pantographs in contact, and the window size."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError, SimulationError
+from ..model import Pantograph
+from . import band
+from .assemble import Assembly, constrain
+from .dynamics import _shape
+from .mesh import Mesh
+from .static import StaticState
+
+WINDOW_TOLERANCE = 1e-13  # responses below this fraction of the peak are outside the window
+
+
+@dataclass(frozen=True, kw_only=True)
+class PantographMatrices:
+    M: np.ndarray  # kg, (n_s, n_s), stages from the roof up
+    C: np.ndarray  # N s/m
+    K: np.ndarray  # N/m
+    Kinv: np.ndarray  # inverse of the time-stepping matrix K + a0 M + a1 C
+    force: np.ndarray  # N, uplift (+ aerodynamic force) on the frame
+
+
+def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: float) -> PantographMatrices:
+    n = len(pantograph.stages)
+    M, C, K = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    for i, stage in enumerate(pantograph.stages):
+        M[i, i] = stage.mass
+        for A, value in ((K, stage.stiffness), (C, stage.damping)):
+            A[i, i] += value
+            if i > 0:
+                A[i - 1, i - 1] += value
+                A[i - 1, i] -= value
+                A[i, i - 1] -= value
+    force = np.zeros(n)
+    force[0] = pantograph.uplift_at(speed)
+    return PantographMatrices(M=M, C=C, K=K, Kinv=np.linalg.inv(K + a0 * M + a1 * C), force=force)
+
+
+def influence_pad(L: np.ndarray, mesh: Mesh) -> int:
+    """DOFs beyond which the response to a unit contact-wire load is below WINDOW_TOLERANCE of its peak."""
+    n = L.shape[1]
+    worst = 0
+    for node in (len(mesh.x_contact) // 2, int(mesh.dropper_contact_node[len(mesh.dropper_x) // 2])):
+        dof = int(mesh.dof_contact[node])
+        e = np.zeros(n)
+        e[dof] = 1.0
+        z = np.empty(n)
+        band.solve(L, e, z)
+        big = np.flatnonzero(np.abs(z) > WINDOW_TOLERANCE * np.abs(z).max())
+        worst = max(worst, dof - big[0], big[-1] - dof)
+    return int(min(worst + 8, n))
+
+
+@dataclass(frozen=True, kw_only=True)
+class InitialState:
+    u: np.ndarray  # catenary displacement from the static shape
+    y: np.ndarray  # (n_p, n_s) pantograph displacements
+    force: np.ndarray  # N, contact force of each pantograph
+    active: np.ndarray  # bool, in contact
+    slack: np.ndarray  # bool, dropper slack
+    dropper_delta: np.ndarray  # m, change of dropper elongation
+
+
+def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: PantographMatrices, x0: np.ndarray,
+                  z_ref: float, k_contact: float, max_iterations: int = 50) -> InitialState:
+    """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run)."""
+    try:
+        kp_inv = np.linalg.inv(pan.K)
+    except np.linalg.LinAlgError:
+        raise InputError(field="pantograph.stages", reason="a stage with zero stiffness leaves no static position") from None
+    head = pan.M.shape[0] - 1
+    y_free = kp_inv @ pan.force
+    dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
+    kd, e0 = asm.dropper_stiffness, state.dropper_elongation
+    shapes = [_shape(mesh.x_contact, x, mesh.dof_contact) for x in x0]
+    slack = e0 < 0.0
+    n = len(state.q)
+    for _ in range(max_iterations):
+        A = asm.K.copy()
+        k = np.where(slack, kd, 0.0)
+        band.add_entries(A, np.concatenate([dc, dm, dm, dc]), np.concatenate([dc, dm, dc, dm]),
+                         np.concatenate([-k, -k, k, k]))
+        L = band.cholesky(constrain(A, asm.end_dofs))
+        f = np.zeros(n)
+        s = np.where(slack, -kd * np.maximum(e0, 0.0), np.where(e0 < 0.0, kd * e0, 0.0))
+        np.add.at(f, dc, s)
+        np.add.at(f, dm, -s)
+        f[asm.end_dofs] = 0.0
+        u_f = np.empty(n)
+        band.solve(L, f, u_f)
+        Z = np.empty((len(x0), n))
+        for p, (g, N) in enumerate(shapes):
+            e = np.zeros(n)
+            e[g] = N
+            e[asm.end_dofs] = 0.0
+            band.solve(L, e, Z[p])
+        # penetration_p = z_ref + y_free_h - lam_p kp_inv_hh - N_p.(q + u_f + sum_q lam_q Z_q) = 0 (in contact)
+        G = np.array([[N @ Z[q][g] for q in range(len(x0))] for g, N in shapes]) + kp_inv[head, head] * np.eye(len(x0))
+        G += np.eye(len(x0)) / k_contact
+        c = np.array([z_ref + y_free[head] - N @ (state.q[g] + u_f[g]) for g, N in shapes])
+        lam = np.linalg.solve(G, c)
+        if np.any(lam <= 0.0):
+            raise SimulationError("a pantograph does not reach the contact wire at its start position")
+        u = u_f + lam @ Z
+        delta = u[dm] - u[dc]
+        now = e0 + delta < 0.0
+        if np.array_equal(now, slack):
+            break
+        slack = now
+    else:
+        raise SimulationError("the static start did not settle (dropper slack iteration)")
+    y = np.array([y_free - lp * kp_inv[:, head] for lp in lam])
+    return InitialState(u=u, y=y, force=lam, active=np.ones(len(x0), dtype=bool), slack=slack, dropper_delta=delta)

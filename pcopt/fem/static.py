@@ -1,0 +1,115 @@
+"""Non-linear static shape (tension-only droppers) and the inverse design of dropper lengths.
+
+Support heights are prescribed (contact wire at 0 at the steady arms, messenger at the
+encumbrance at the supports); the springs there carry whatever static load results and act
+about that state in the dynamics. Wires keep their (tensioning-device) tension, so the only
+static non-linearity is dropper slackening, solved by an active-set iteration: a dropper that
+would carry compression goes slack and the equilibrium is solved again until no set changes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError, SimulationError
+from ..model import Catenary
+from . import band
+from .assemble import Assembly, assemble, constrain
+from .mesh import Mesh
+
+
+@dataclass(frozen=True, kw_only=True)
+class StaticState:
+    q: np.ndarray  # absolute heights and slopes of all DOFs at rest
+    dropper_lengths: np.ndarray  # m, unstretched
+    dropper_tensions: np.ndarray  # N
+    dropper_elongation: np.ndarray  # m, (z_m - z_c) - length (negative: slack)
+    steady_arm_force: np.ndarray  # N, static vertical load on each steady arm
+    assembly: Assembly
+
+
+def solve_dirichlet(A: np.ndarray, f: np.ndarray, dofs: np.ndarray, values: np.ndarray):
+    """Solve A q = f with q[dofs] = values; returns q and the reactions A q - f at ``dofs``."""
+    q_fixed = np.zeros(len(f))
+    q_fixed[dofs] = values
+    r = f.copy()
+    Aq = np.zeros(len(f))
+    band.symv_add(A, q_fixed, Aq)
+    r -= Aq
+    r[dofs] = 0.0
+    q = np.empty(len(f))
+    band.solve(band.cholesky(constrain(A, dofs)), r, q)
+    q += q_fixed
+    Aq[:] = 0.0
+    band.symv_add(A, q, Aq)
+    return q, (Aq - f)[dofs]
+
+
+def _support_conditions(catenary: Catenary, asm: Assembly):
+    sc, sm = asm.support_dofs[:, 0], asm.support_dofs[:, 1]
+    dofs = np.concatenate([sc, sm])
+    values = np.concatenate([np.zeros(len(sc)), np.full(len(sm), catenary.encumbrance)])
+    return dofs, values
+
+
+def equilibrium(catenary: Catenary, mesh: Mesh, lengths: np.ndarray, max_iterations: int = 50) -> StaticState:
+    """Static equilibrium for the given unstretched dropper lengths (m, one per dropper)."""
+    asm = assemble(catenary, mesh, lengths)
+    dofs, values = _support_conditions(catenary, asm)
+    kd, dc, dm = asm.dropper_stiffness, asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
+    taut = np.ones(len(kd), dtype=bool)
+    for _ in range(max_iterations):
+        A = asm.K_wire.copy()
+        k = np.where(taut, kd, 0.0)
+        band.add_entries(A, np.concatenate([dc, dm, dm, dc]), np.concatenate([dc, dm, dc, dm]),
+                         np.concatenate([k, k, -k, -k]))
+        f = asm.gravity.copy()
+        np.add.at(f, dc, -k * lengths)
+        np.add.at(f, dm, k * lengths)
+        q, reactions = solve_dirichlet(A, f, dofs, values)
+        elongation = q[dm] - q[dc] - lengths
+        now_taut = elongation > 0.0
+        if np.array_equal(now_taut, taut):
+            break
+        taut = now_taut
+    else:
+        raise SimulationError("static dropper slack iteration did not settle")
+    return StaticState(q=q, dropper_lengths=lengths, dropper_tensions=np.where(taut, kd * elongation, 0.0),
+                       dropper_elongation=elongation, steady_arm_force=reactions[: len(asm.support_dofs)],
+                       assembly=asm)
+
+
+def design_dropper_lengths(catenary: Catenary, mesh: Mesh) -> np.ndarray:
+    """Unstretched dropper lengths (m) that hold the contact wire on ``catenary.presag``."""
+    n_span = len(catenary.dropper_positions)
+    target = -np.tile(np.asarray(catenary.presag, float), catenary.n_spans)
+    lengths = np.full(len(mesh.dropper_x), 0.8 * catenary.encumbrance)
+    for _ in range(3):  # dropper self-weight depends (weakly) on the lengths
+        asm = assemble(catenary, mesh, lengths)
+        sup_dofs, sup_values = _support_conditions(catenary, asm)
+        dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
+        dofs = np.concatenate([sup_dofs, dc])
+        values = np.concatenate([sup_values, target])
+        q, reactions = solve_dirichlet(asm.K_wire, asm.gravity, dofs, values)
+        tensions = reactions[len(sup_dofs):]
+        bad = np.flatnonzero(tensions <= 0.0)
+        if len(bad):
+            j = int(bad[0]) % n_span
+            raise InputError(field=f"presag[{j}]", reason=f"this pre-sag needs dropper {j + 1} to push "
+                             f"({tensions[bad[0]]:.1f} N): no tension-only dropper can hold it")
+        f = asm.gravity.copy()
+        np.add.at(f, dm, -tensions)
+        q, _ = solve_dirichlet(asm.K_wire, f, dofs, values)
+        stretched = q[dm] - q[dc]
+        if catenary.dropper_stiffness is not None:
+            lengths = stretched - tensions / catenary.dropper_stiffness
+        else:
+            ea = catenary.dropper_axial_stiffness
+            lengths = ea * stretched / (ea + tensions)
+    short = np.flatnonzero(lengths <= 0.0)
+    if len(short):
+        j = int(short[0]) % n_span
+        raise InputError(field=f"presag[{j}]", reason="the messenger sags below the contact wire there: "
+                         "no dropper length gives this pre-sag")
+    return lengths
