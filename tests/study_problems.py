@@ -1,0 +1,75 @@
+"""Test-only problems for the evaluator and study tests (not a test module).
+
+``slow_zdt1``: ZDT1 with an optional sleep per evaluation, designs that fail (x1 above
+``fail_above`` raise a SimulationError, x1 above ``crash_above`` an unexpected ZeroDivisionError),
+and a log of every simulation start/end appended to ``$PCOPT_TEST_SIM_LOG`` (one line per event:
+``start|end <pid> <x1!r> ...``), so tests can count what was simulated, even across processes.
+
+Import it after putting this folder on ``sys.path`` and call :func:`register`; the class is
+pickled by value, so loky and dask workers need not import this module.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import cloudpickle
+
+from pcopt.errors import InputError, SimulationError
+from pcopt.problem import BUILTIN_PROBLEMS, Outcome
+from pcopt.problems.analytic import ZDT1
+
+cloudpickle.register_pickle_by_value(sys.modules[__name__])
+
+LOG_ENV = "PCOPT_TEST_SIM_LOG"
+
+
+class SlowZDT1(ZDT1):
+    name = "slow_zdt1"
+    known = ("n_var", "sleep_s", "fail_above", "crash_above")
+
+    def __init__(self, *, settings=None):
+        settings = dict(settings or {})
+        options = {k: float(settings.pop(k, default)) for k, default in
+                   (("sleep_s", 0.0), ("fail_above", 2.0), ("crash_above", 2.0))}
+        super().__init__(settings=settings)
+        for name in options:
+            if not 0.0 <= options[name] <= 60.0:
+                raise InputError(field=f"problem.{name}", reason="must be in [0, 60]")
+        self.settings.update(options)
+        self.sleep_s, self.fail_above, self.crash_above = options["sleep_s"], options["fail_above"], options["crash_above"]
+
+    def _evaluate(self, x):
+        _log("start", x)
+        if self.sleep_s:
+            time.sleep(self.sleep_s)
+        if x[0] > self.crash_above:
+            1 / 0
+        if x[0] > self.fail_above:
+            raise SimulationError("diverged: x1 too large", time=0.5)
+        outcome = ZDT1._evaluate(self, x)
+        _log("end", x)
+        return Outcome(objectives=outcome.objectives, metrics={"pid": float(os.getpid())})
+
+
+def _log(event: str, x) -> None:
+    path = os.environ.get(LOG_ENV)
+    if path:
+        with open(path, "a") as fh:
+            fh.write(f"{event} {os.getpid()} {' '.join(repr(float(v)) for v in x)}\n")
+
+
+def read_log(path) -> list[tuple[str, int, tuple[float, ...]]]:
+    """The events of a simulation log: (event, pid, x)."""
+    if not os.path.exists(path):
+        return []
+    events = []
+    for line in open(path).read().splitlines():
+        event, pid, *xs = line.split()
+        events.append((event, int(pid), tuple(float(v) for v in xs)))
+    return events
+
+
+def register() -> None:
+    BUILTIN_PROBLEMS.setdefault("slow_zdt1", f"{__name__}:SlowZDT1")
