@@ -77,13 +77,18 @@ def save(fig: Figure, path: str | Path) -> Path:
 
 
 def mark_supports(ax, support_x: Iterable[float], *, label_spans: bool = True) -> None:
-    """Dotted vertical lines at the supports and span numbers along the top of ``ax``."""
+    """Dotted vertical lines at the supports and the numbers of the spans inside the current
+    horizontal limits along the top of ``ax`` (set the limits first)."""
     xs = [float(x) for x in support_x]
+    low, high = ax.get_xlim()
     for x in xs:
         ax.axvline(x, color="0.55", linestyle=":", linewidth=0.8, zorder=0)
+    ax.set_xlim(low, high)  # axvline must not widen the view
     if label_spans and len(xs) > 1:
         transform = ax.get_xaxis_transform()
         for i, (a, b) in enumerate(zip(xs[:-1], xs[1:]), start=1):
+            if not low <= 0.5 * (a + b) <= high:
+                continue
             ax.text(0.5 * (a + b), 1.0, f"{i}", transform=transform, ha="center", va="bottom",
                     fontsize=7, color="0.4")
 

@@ -53,8 +53,8 @@ def _draw_line(ax, shape: StaticShape, supports: np.ndarray) -> None:
                   linewidth=1.0, label=f"slack droppers ({int(slack.sum())})")
     ax.plot(supports, np.interp(supports, shape.x_contact, shape.z_contact), "v", color="0.2", markersize=4,
             label="supports")
-    mark_supports(ax, supports)
     ax.set_xlim(supports[0], supports[-1])
+    mark_supports(ax, supports)
     ax.set_xlabel("position along the line (m)")
     ax.set_ylabel("height above contact-wire support (m)")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.28), ncols=5, fontsize=7, frameon=False)

@@ -58,31 +58,42 @@ def _force_figure(results: Mapping[str, SimulationResult], *, raw: bool):
     colours = _colours(list(results))
     for p, ax in enumerate(axes):
         a, b = first.analysis_section
-        ax.axvspan(a, b, color=ANALYSIS_COLOUR, alpha=0.25, zorder=0, label=f"analysis section ({a:.0f}-{b:.0f} m)")
+        ax.axvspan(a, b, color=ANALYSIS_COLOUR, alpha=0.25, zorder=0)
+        ax.text(0.5 * (a + b), 0.02, f"analysis section {a:.0f}-{b:.0f} m", transform=ax.get_xaxis_transform(),
+                ha="center", va="bottom", fontsize=7, color="0.35")
         for (label, result), colour in zip(results.items(), colours):
             run = result.pantographs[p]
             if raw:
-                ax.plot(run.position, run.force_raw, color="0.75", linewidth=0.4, zorder=1, label="raw")
+                ax.plot(run.position, run.force_raw, color="0.75", linewidth=0.4, zorder=1, label="raw (unfiltered)")
             ax.plot(run.position, run.force_filtered, color=colour, linewidth=1.0, zorder=2,
                     label=run_label(label, result, p))
             ax.axhline(run.stats.mean, color=colour, linewidth=0.6, linestyle="--", zorder=1)
-        mark_supports(ax, first.support_x, label_spans=p == 0)
         ax.set_ylabel(f"pantograph {p + 1}\ncontact force (N)" if n_panels > 1 else "contact force (N)")
-        ax.legend(loc="lower right", fontsize=7, framealpha=0.9, ncols=1)
-        _limits(ax, results, p)
+        ax.legend(loc="upper center", fontsize=7, framealpha=0.9, ncols=len(results) + int(raw))
+        _force_limits(ax, results, p)
+    axes[0].set_xlim(*_position_limits(results))
+    for p, ax in enumerate(axes):
+        mark_supports(ax, first.support_x, label_spans=p == 0)
     axes[-1].set_xlabel("pantograph position along the line (m)  -  dotted: supports, numbers: spans")
     return fig
 
 
-def _limits(ax, results: Mapping[str, SimulationResult], p: int) -> None:
-    """Horizontal: the catenary; vertical: the filtered forces with a margin (raw extremes may be clipped)."""
+def _position_limits(results: Mapping[str, SimulationResult]) -> tuple[float, float]:
+    """The stretch the pantographs ran, widened to the supports around it (m)."""
     first = next(iter(results.values()))
     support = np.asarray(first.support_x, dtype=float)
-    ax.set_xlim(support[0], support[-1])
+    positions = np.concatenate([run.position for r in results.values() for run in r.pantographs])
+    start, end = float(np.min(positions)), float(np.max(positions))
+    before, after = support[support <= start], support[support >= end]
+    return (float(before.max()) if len(before) else start, float(after.min()) if len(after) else end)
+
+
+def _force_limits(ax, results: Mapping[str, SimulationResult], p: int) -> None:
+    """The filtered forces of pantograph ``p`` with a margin (raw extremes may be clipped)."""
     filtered = np.concatenate([r.pantographs[p].force_filtered for r in results.values()])
     low, high = float(np.min(filtered)), float(np.max(filtered))
-    pad = 0.15 * max(high - low, 1.0)
-    ax.set_ylim(low - pad, high + pad)
+    span = max(high - low, 1.0)
+    ax.set_ylim(low - 0.12 * span, high + 0.3 * span)  # head-room for the legend
 
 
 def _colours(labels) -> list[str]:

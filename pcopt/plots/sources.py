@@ -122,15 +122,9 @@ def reference_row(study: StudyData, store=None) -> pd.Series | None:
 
 def _stored_reference(store, study: StudyData, snapped):
     """The benchmark's evaluation under the study's evaluation key, if the evaluator stored one."""
-    try:
-        from ..evaluator import evaluation_key
-    except ImportError:
-        return None
-    try:
-        key = evaluation_key(make_study_problem(study), snapped)
-    except Exception:  # noqa: BLE001 - a figure without the benchmark is still a figure
-        return None
-    return store.get(key)
+    from ..evaluator import evaluation_key
+
+    return store.get(evaluation_key(study.record.problem_id, snapped))
 
 
 def reference_objectives(study: StudyData, store=None) -> Mapping[str, float] | None:
