@@ -5,6 +5,7 @@ Output-shape tests replace the simulator by a stand-in that returns a real
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -20,7 +21,7 @@ import pcopt.simulator
 from pcopt.cli import main
 from pcopt.metrics import contact_force_stats, lowpass, wave_indicators
 from pcopt.model import builtin_catenary
-from pcopt.results import PantographResult, SimulationResult, StaticShape
+from pcopt.results import ContactForceStats, PantographResult, SimulationResult, StaticShape
 from pcopt.standards import QUANTITIES
 
 STAT_KEYS = {"mean", "std", "stat_max", "stat_min", "max", "min", "contact_loss_pct"}
@@ -115,31 +116,31 @@ def test_simulate_model_file(stand_in, capsys, tmp_path):
     assert stand_in[0][0].name == "m"
 
 
+# the public model of physics §4 that passed (N, mm), and the same with sigma out of range at 250 km/h
+PUBLISHED = {250: ((118.2, 27.6, 201.1, 35.5, 193.7, 70.3, 0.0), 52.2), 300: ((118.7, 32.8, 213.2, 19.2, 195.4, 54.7, 0.0), 59.7)}
+
+
 @pytest.mark.parametrize("good", [True, False])
 def test_validate_json_and_exit_code(monkeypatch, capsys, good):
     def simulate(catenary, pantograph, scenario):
         v = round(scenario.speed_kmh)
-        # mean 115 N, std ~ 28.5 / 36 N: inside at both speeds when good; the 1.3 Hz amplitude sets std
-        amplitude = {250: 39.0, 300: 49.5}[v] if good else 80.0
-        return _stand_in_result(catenary, pantograph, scenario, amplitude=amplitude,
-                                uplift={250: 0.050, 300: 0.060}[v])
+        values, uplift_mm = PUBLISHED[v]
+        stats = ContactForceStats(**dict(zip(sorted(STAT_KEYS, key=QUANTITIES.index), values)))
+        if not good and v == 250:
+            stats = dataclasses.replace(stats, std=31.5)
+        result = _stand_in_result(catenary, pantograph, scenario, uplift=uplift_mm / 1e3)
+        return dataclasses.replace(result, pantographs=(dataclasses.replace(result.pantographs[0], stats=stats),))
 
     monkeypatch.setattr(pcopt.simulator, "simulate", simulate)
-    code = main(["validate", "--json"])
+    assert main(["validate", "--json"]) == (0 if good else 1)
     data = json.loads(capsys.readouterr().out)
     assert data["standard"] == "EN 50318:2002"
     assert [c["speed_kmh"] for c in data["cases"]] == [250, 300]
     for case in data["cases"]:
         assert list(case["quantities"]) == list(QUANTITIES)
         assert all(set(q) == {"value", "range"} and len(q["range"]) == 2 for q in case["quantities"].values())
-    std_250 = data["cases"][0]["quantities"]["std"]["value"]
-    assert (26 <= std_250 <= 31) == good
-    # the stand-in's actual min/max are not tuned to the ranges, so only the bad case is sure to fail
-    if not good:
-        assert code == 1
-    else:
-        inside = all(q["range"][0] <= q["value"] <= q["range"][1] for c in data["cases"] for q in c["quantities"].values())
-        assert code == (0 if inside else 1)
+    assert data["cases"][0]["quantities"]["std"] == {"value": 27.6 if good else 31.5, "range": [26, 31]}
+    assert data["cases"][1]["quantities"]["max_uplift_mm"]["value"] == pytest.approx(59.7)
 
 
 def test_validate_table_shows_16_quantities_beside_ranges(monkeypatch, capsys):

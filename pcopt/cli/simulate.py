@@ -119,7 +119,7 @@ def validation_table(report) -> str:
 
     cases = report.cases
     lines = [f"{report.standard}: built-in en50318-2002 catenary and pantograph, one parameter set",
-             f"{'quantity':<18}{'unit':<5}" + "".join(f"{f'{c.speed_kmh:g} km/h':>12}{'range':>15}    " for c in cases)]
+             f"{'quantity':<18}{'unit':<5}" + ("".join(f"{f'{c.speed_kmh:g} km/h':>12}{'range':>15}    " for c in cases)).rstrip()]
     for i, check in enumerate(cases[0].checks):
         row = f"{check.name:<18}{UNITS[check.name]:<5}"
         for case in cases:
