@@ -76,7 +76,7 @@ def run_pareto(args: argparse.Namespace) -> int:
             raise InputError(field="--study", reason=f"study {study.name!r} has {len(study.objectives)} objectives; "
                                                      "the Pareto figure needs two (use `pcopt plot history`)")
         plot_pareto(study.frame, study.objectives, path, unit=sources.objective_unit(study),
-                    reference=sources.reference_objectives(study, store),
+                    reference=sources.reference_objectives(study, store, evaluate=True),
                     title=f"study {study.name}: {len(study.frame)} evaluations")
     return _done(path)
 

@@ -104,3 +104,13 @@ def display_name(name: str) -> str:
 def axis_label(name: str, unit: str = "") -> str:
     """``name (unit)``, or the bare display name when there is no unit."""
     return f"{display_name(name)} ({unit})" if unit else display_name(name)
+
+
+def png_bytes(fig: Figure) -> bytes:
+    """``fig`` as PNG bytes (for a notebook: ``IPython.display.Image(data=png_bytes(fig))``)."""
+    from io import BytesIO
+
+    buffer = BytesIO()
+    with rc_context(STYLE):
+        fig.savefig(buffer, format="png")
+    return buffer.getvalue()

@@ -96,8 +96,9 @@ def reference_x(study: StudyData) -> tuple[float, ...] | None:
     return None if ref is None else tuple(float(v) for v in ref)
 
 
-def reference_row(study: StudyData, store=None) -> pd.Series | None:
-    """The stored evaluation of the benchmark design, if the study or the store has one."""
+def reference_row(study: StudyData, store=None, *, evaluate: bool = False) -> pd.Series | None:
+    """The evaluation of the benchmark design: the study's or the store's; with ``evaluate``, a
+    benchmark not stored yet is evaluated through the evaluator (and so cached in ``store``)."""
     ref = reference_x(study)
     if ref is None:
         return None
@@ -112,12 +113,21 @@ def reference_row(study: StudyData, store=None) -> pd.Series | None:
     if store is not None:
         evaluation = _stored_reference(store, study, snapped)
         if evaluation is not None:
-            row = {"key": evaluation.key, "status": evaluation.status.value, "feasible": evaluation.feasible}
-            row.update(zip([v.name for v in study.variables], evaluation.x))
-            row.update(zip(study.objectives, evaluation.objectives))
-            row.update(zip(study.record.constraints, evaluation.constraints))
-            return pd.Series(row)
+            return _row(study, evaluation)
+        if evaluate:
+            return evaluate_reference(study, store)
     return None
+
+
+def _row(study: StudyData, evaluation) -> pd.Series:
+    """An evaluation as a row like those of the study's frame."""
+    row = {"key": evaluation.key, "status": evaluation.status.value, "feasible": evaluation.feasible,
+           "error": evaluation.error}
+    row.update(zip([v.name for v in study.variables], evaluation.x))
+    row.update(zip(study.objectives, evaluation.objectives))
+    row.update(zip(study.record.constraints, evaluation.constraints))
+    row.update(evaluation.metrics)
+    return pd.Series(row)
 
 
 def _stored_reference(store, study: StudyData, snapped):
@@ -127,12 +137,22 @@ def _stored_reference(store, study: StudyData, snapped):
     return store.get(evaluation_key(study.record.problem_id, snapped))
 
 
-def reference_objectives(study: StudyData, store=None) -> Mapping[str, float] | None:
-    row = reference_row(study, store)
+def reference_objectives(study: StudyData, store=None, *, evaluate: bool = False) -> Mapping[str, float] | None:
+    """The benchmark's objectives (by name) from :func:`reference_row`; None if it failed."""
+    row = reference_row(study, store, evaluate=evaluate)
     if row is None or str(row["status"]) != "ok":
         return None
     values = {o: float(row[o]) for o in study.objectives}
     return values if all(math.isfinite(v) for v in values.values()) else None
+
+
+def evaluate_reference(study: StudyData, store) -> pd.Series:
+    """Evaluate the benchmark design through the evaluator (one simulation per study speed for the
+    catenary problems); the result is stored under its key, unlinked to any study."""
+    from ..evaluator import Evaluator
+
+    evaluation = Evaluator(make_study_problem(study), store).evaluate(reference_x(study))
+    return _row(study, evaluation)
 
 
 def make_study_problem(study: StudyData) -> Problem:
