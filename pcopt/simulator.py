@@ -1,7 +1,10 @@
 """Public simulator API: model description in, results out. Pure function of frozen inputs.
 
 Run layout (assumptions, the same for every model and speed): the trailing pantograph starts
-at mid-span of the first span in static contact; the others lead it at the given spacing. The
+at rest at the first support, in static contact with its springs at rest there (the head at
+the static contact-wire height at a support), and runs over the whole line; the others lead
+it at the given spacing. Catenary damping is light, so the start transient is still felt
+spans later: the start position is fixed once, here, and never tuned per case. The
 run ends when the trailing pantograph is ``END_MARGIN_S`` past the analysis section, so that
 the zero-phase filter and the uplift of the last support are settled.
 """
@@ -68,10 +71,10 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
     first, last = scenario.spans_analysed(catenary.n_spans)
     section = ((first - 1) * catenary.span_length, last * catenary.span_length)
-    x_start = 0.5 * catenary.span_length
+    x_start = 0.0  # the first support
     x_end = section[1] + END_MARGIN_S * v
     lead = (scenario.n_pantographs - 1) * scenario.pantograph_spacing
-    if section[0] < x_start:
+    if first < 2:
         raise InputError(field="analysis_spans", reason="the analysis section must start after span 1 (the run-in)")
     if x_end + lead > catenary.length - 1e-6:
         raise InputError(field="pantograph_spacing", reason=f"the leading pantograph would run off the "
@@ -104,7 +107,10 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     vel, acc = np.zeros_like(u), np.zeros_like(u)
     yv, ya = np.zeros_like(y), np.zeros_like(y)
     consts = np.array([a0, a1, a2, dt])
-    bad = integrate(L, keff, asm.M, asm.C, asm.end_dofs, state.q, mesh.x_contact, mesh.dof_contact, consts,
+    lrow, lcol, inv_diag = band.factor_layouts(L)
+    free = np.ones(len(u))
+    free[asm.end_dofs] = 0.0
+    bad = integrate(lrow, lcol, inv_diag, keff, band.row_storage(asm.M), band.row_storage(asm.C), free, state.q, mesh.x_contact, mesh.dof_contact, consts,
                     asm.dropper_dofs[:, 0].copy(), asm.dropper_dofs[:, 1].copy(), asm.dropper_stiffness,
                     state.dropper_elongation, Zd, Zd_lo, pan.Kinv, pan.M, pan.C, pan.force, x0, v, z_ref,
                     scenario.contact_stiffness, pad, n_steps, u, vel, acc, y, yv, ya,

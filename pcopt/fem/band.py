@@ -68,11 +68,11 @@ def symv_add(ab, x, out):
 
 
 @njit(cache=True)
-def window_solve(ab, lo, hi, idx, vals):
-    """Solve A z = f on the DOF window [lo, hi] with z = 0 outside; f is sparse (idx, vals).
+def window_factor(ab, lo, hi):
+    """Cholesky factor of A restricted to the DOF window [lo, hi] (z = 0 outside the window).
 
     The response of the time-stepping matrix to a point load decays within a few elements,
-    so with a window padded past that decay this equals the full solve to round-off.
+    so with a window padded past that decay a windowed solve equals the full one to round-off.
     """
     bw = ab.shape[0] - 1
     m = hi - lo + 1
@@ -80,10 +80,76 @@ def window_solve(ab, lo, hi, idx, vals):
     for j in range(m):
         for k in range(min(bw, m - 1 - j) + 1):
             sub[k, j] = ab[k, lo + j]
-    L = cholesky(sub)
+    return cholesky(sub)
+
+
+@njit(cache=True)
+def window_apply(L, lo, idx, vals, out):
+    """out[:m] = windowed A^-1 f for the sparse f = (idx, vals), with L from :func:`window_factor`."""
+    m = L.shape[1]
     f = np.zeros(m)
     for t in range(len(idx)):
         f[idx[t] - lo] += vals[t]
     z = np.empty(m)
     solve(L, f, z)
-    return z
+    out[:m] = z
+
+
+@njit(cache=True)
+def window_solve(ab, lo, hi, idx, vals):
+    """Windowed solve of A z = f on [lo, hi]; see :func:`window_factor`."""
+    out = np.zeros(hi - lo + 1)
+    window_apply(window_factor(ab, lo, hi), lo, idx, vals, out)
+    return out
+
+
+def row_storage(ab: np.ndarray) -> np.ndarray:
+    """Full rows of the symmetric band matrix: ``rows[i, bw + d] = A[i, i + d]`` for |d| <= bw."""
+    bw, n = ab.shape[0] - 1, ab.shape[1]
+    rows = np.zeros((n, 2 * bw + 1))
+    for k in range(bw + 1):
+        rows[: n - k, bw + k] = ab[k, : n - k]  # A[j, j + k] = ab[k, j]
+        rows[k:, bw - k] = ab[k, : n - k]  # A[j + k, j]
+    return np.ascontiguousarray(rows)
+
+
+def factor_layouts(L: np.ndarray):
+    """Contiguous layouts of a band Cholesky factor for fast substitution.
+
+    Returns ``lrow[i, k] = L[i, i - bw + k]`` (k < bw), ``lcol[i, k] = L[i + k, i]`` (k >= 1)
+    and the inverse diagonal.
+    """
+    bw, n = L.shape[0] - 1, L.shape[1]
+    lrow = np.zeros((n, bw + 1))
+    lcol = np.zeros((n, bw + 1))
+    for k in range(1, bw + 1):
+        lcol[: n - k, k] = L[k, : n - k]
+        lrow[k:, bw - k] = L[k, : n - k]
+    return np.ascontiguousarray(lrow), np.ascontiguousarray(lcol), 1.0 / L[0]
+
+
+@njit(cache=True, fastmath=True)
+def step_solve(m_rows, c_rows, p_pad, q_pad, free, lrow, lcol, inv_diag, y_pad, out):
+    """out = A^-1 (M p + C q), the product fused into the forward substitution.
+
+    ``p_pad``/``q_pad``/``y_pad`` hold their n values at offset bw with bw zeros either side;
+    ``free`` is 0 at constrained DOFs (right-hand side zeroed) and 1 elsewhere.
+    """
+    n = len(inv_diag)
+    bw = lrow.shape[1] - 1
+    width = 2 * bw + 1
+    for i in range(n):
+        r = 0.0
+        for k in range(width):
+            r += m_rows[i, k] * p_pad[i + k] + c_rows[i, k] * q_pad[i + k]
+        s = r * free[i]
+        for k in range(bw):
+            s -= lrow[i, k] * y_pad[i + k]
+        y_pad[i + bw] = s * inv_diag[i]
+    for i in range(n - 1, -1, -1):
+        s = y_pad[i + bw]
+        for k in range(1, bw + 1):
+            s -= lcol[i, k] * y_pad[i + bw + k]
+        s *= inv_diag[i]
+        y_pad[i + bw] = s
+        out[i] = s

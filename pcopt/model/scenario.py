@@ -17,8 +17,8 @@ class Scenario:
     n_pantographs: int = 1
     pantograph_spacing: float = 200.0  # m, between consecutive pantographs
     dt: float = 1e-3  # s, time step
-    element_length: float = 0.25  # m, contact-wire mesh size (upper bound)
-    messenger_element_length: float = 0.5  # m, messenger mesh size (upper bound)
+    element_length: float = 0.5  # m, contact-wire mesh size (upper bound); converged, see tests/test_convergence.py
+    messenger_element_length: float = 1.0  # m, messenger mesh size (upper bound)
     filter_cutoff: float = 20.0  # Hz, zero-phase low-pass before statistics
     analysis_spans: tuple[int, int] | None = None  # 1-based inclusive; None: the central two (one if odd)
     contact_stiffness: float = 50e3  # N/m, penalty

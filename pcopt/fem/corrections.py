@@ -1,0 +1,114 @@
+"""The in-step non-linear problem: contact forces and slack-dropper corrections.
+
+Unknowns are the force of every pantograph in contact (lambda = k_c * penetration) and the
+correction s_j = T_j - T_lin,j of every slack dropper (the actual tension-only force minus
+the linear spring in the factorised matrix). Their responses z are known (windowed solves),
+so for a guess of the active sets the problem is a small dense linear system; the sets are
+updated from the solution until they no longer change.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+MAX_ITERATIONS = 60
+
+
+@njit(cache=True)
+def _at(z, lo, dof):
+    i = dof - lo
+    if i < 0 or i >= len(z):
+        return 0.0
+    return z[i]
+
+
+@njit(cache=True)
+def _seen_by_contact(z, lo, g, N):
+    out = 0.0
+    for q in range(4):
+        out += N[q] * _at(z, lo, g[q])
+    return out
+
+
+@njit(cache=True)
+def _seen_by_dropper(z, lo, dc, dm):
+    return _at(z, lo, dm) - _at(z, lo, dc)
+
+
+@njit(cache=True)
+def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0, dlin, Zd, Zd_lo,
+                     active, slack, lam, s):
+    """Fill ``lam`` (contact forces) and ``s`` (dropper corrections); update the sets. False if not settled."""
+    n_p, n_d = len(cp), len(d_c)
+    idx = np.empty(n_p + n_d, dtype=np.int64)  # >= 0: pantograph p; < 0: dropper -(j + 1)
+    for _ in range(MAX_ITERATIONS):
+        m = 0
+        for p in range(n_p):
+            if active[p]:
+                idx[m] = p
+                m += 1
+        for j in range(n_d):
+            if slack[j]:
+                idx[m] = -(j + 1)
+                m += 1
+        s[:] = 0.0
+        for j in range(n_d):  # droppers slack at rest but taut now: a constant correction
+            if (not slack[j]) and d_e0[j] < 0.0:
+                s[j] = d_k[j] * d_e0[j]
+        A = np.zeros((m, m))
+        b = np.zeros(m)
+        for i in range(m):
+            ai = idx[i]
+            for k in range(m):
+                ak = idx[k]
+                z = zp[ak] if ak >= 0 else Zd[-ak - 1]
+                lo = zp_lo[ak] if ak >= 0 else Zd_lo[-ak - 1]
+                if ai >= 0:
+                    A[i, k] = _seen_by_contact(z, lo, gs[ai], Ns[ai])
+                else:
+                    A[i, k] = _seen_by_dropper(z, lo, d_c[-ai - 1], d_m[-ai - 1])
+            if ai >= 0:
+                A[i, i] += 1.0 / k_contact + ghh
+                b[i] = cp[ai]
+            else:
+                j = -ai - 1
+                A[i, i] += 1.0 / d_k[j]
+                b[i] = -(max(0.0, d_e0[j]) + dlin[j])
+            for j in range(n_d):
+                if s[j] != 0.0:
+                    if ai >= 0:
+                        b[i] -= s[j] * _seen_by_contact(Zd[j], Zd_lo[j], gs[ai], Ns[ai])
+                    else:
+                        b[i] -= s[j] * _seen_by_dropper(Zd[j], Zd_lo[j], d_c[-ai - 1], d_m[-ai - 1])
+        sol = np.linalg.solve(A, b) if m > 0 else np.zeros(0)
+        lam[:] = 0.0
+        for i in range(m):
+            if idx[i] >= 0:
+                lam[idx[i]] = sol[i]
+            else:
+                s[-idx[i] - 1] = sol[i]
+        nz = np.flatnonzero(s)
+        changed = False
+        for p in range(n_p):
+            pen = cp[p] - lam[p] * ghh
+            for pp in range(n_p):
+                if lam[pp] != 0.0:
+                    pen -= lam[pp] * _seen_by_contact(zp[pp], zp_lo[pp], gs[p], Ns[p])
+            for j in nz:
+                pen -= s[j] * _seen_by_contact(Zd[j], Zd_lo[j], gs[p], Ns[p])
+            if (pen > 0.0) != active[p]:
+                active[p] = pen > 0.0
+                changed = True
+        for j in range(n_d):
+            dj = dlin[j]
+            for pp in range(n_p):
+                if lam[pp] != 0.0:
+                    dj += lam[pp] * _seen_by_dropper(zp[pp], zp_lo[pp], d_c[j], d_m[j])
+            for jj in nz:
+                dj += s[jj] * _seen_by_dropper(Zd[jj], Zd_lo[jj], d_c[j], d_m[j])
+            if (d_e0[j] + dj < 0.0) != slack[j]:
+                slack[j] = d_e0[j] + dj < 0.0
+                changed = True
+        if not changed:
+            return True
+    return False
