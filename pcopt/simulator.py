@@ -91,7 +91,7 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     x0 = x_start + scenario.pantograph_spacing * np.arange(scenario.n_pantographs)[::-1]
     pan = pantograph_matrices(pantograph, v, a0, a1)
     z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]])
-    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness)
+    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers)
     Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_steps = int(math.ceil((x_end - x_start) / (v * dt)))
     n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
@@ -114,7 +114,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                     asm.dropper_dofs[:, 0].copy(), asm.dropper_dofs[:, 1].copy(), asm.dropper_stiffness,
                     state.dropper_elongation, Zd, Zd_lo, pan.Kinv, pan.M, pan.C, pan.force, x0, v, z_ref,
                     scenario.contact_stiffness, pad, n_steps, u, vel, acc, y, yv, ya,
-                    init.active.copy(), init.slack.copy(), force, xs, dropper, sup_dofs.copy(), uplift)
+                    init.active.copy(), init.slack.copy(), force, xs, dropper, sup_dofs.copy(), uplift,
+                    catenary.tension_only_droppers)
     if bad >= 0:
         raise SimulationError("the time integration diverged (non-finite or runaway state)",
                               time=bad * dt, position=float(x0[-1] + v * bad * dt))

@@ -37,7 +37,7 @@ def _seen_by_dropper(z, lo, dc, dm):
 
 @njit(cache=True)
 def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0, dlin, Zd, Zd_lo,
-                     active, slack, lam, s):
+                     active, slack, lam, s, tension_only):
     """Fill ``lam`` (contact forces) and ``s`` (dropper corrections); update the sets. False if not settled."""
     n_p, n_d = len(cp), len(d_c)
     idx = np.empty(n_p + n_d, dtype=np.int64)  # >= 0: pantograph p; < 0: dropper -(j + 1)
@@ -106,8 +106,9 @@ def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0,
                     dj += lam[pp] * _seen_by_dropper(zp[pp], zp_lo[pp], d_c[j], d_m[j])
             for jj in nz:
                 dj += s[jj] * _seen_by_dropper(Zd[jj], Zd_lo[jj], d_c[j], d_m[j])
-            if (d_e0[j] + dj < 0.0) != slack[j]:
-                slack[j] = d_e0[j] + dj < 0.0
+            now = tension_only and d_e0[j] + dj < 0.0
+            if now != slack[j]:
+                slack[j] = now
                 changed = True
         if not changed:
             return True

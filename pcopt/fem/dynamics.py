@@ -49,7 +49,7 @@ def _small_matvec(A, x):
 def integrate(lrow, lcol, inv_diag, Keff, m_rows, c_rows, free, q_static, x_nodes, dof_contact, consts,
               d_c, d_m, d_k, d_e0, Zd, Zd_lo, pan_Kinv, pan_M, pan_C, pan_f, x0, speed,
               z_ref, k_contact, pad, n_steps, u, v, a, y, yv, ya, active, slack,
-              out_force, out_x, out_dropper, sup_dofs, out_uplift):
+              out_force, out_x, out_dropper, sup_dofs, out_uplift, tension_only):
     """Advance ``n_steps``; returns the step at which the state ran away, or -1. State is updated in place."""
     a0, a1, a2, dt = consts[0], consts[1], consts[2], consts[3]
     n, n_p, n_d, n_s = len(u), len(x0), len(d_c), pan_M.shape[0]
@@ -101,7 +101,7 @@ def integrate(lrow, lcol, inv_diag, Keff, m_rows, c_rows, free, q_static, x_node
         for j in range(n_d):
             dlin[j] = u_lin[d_m[j]] - u_lin[d_c[j]]
         ok = solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0, dlin, Zd, Zd_lo,
-                              active, slack, lam, s)
+                              active, slack, lam, s, tension_only)
         if not ok:
             return step + 1
         for p in range(n_p):  # corrections added to the linear predictor
@@ -131,7 +131,8 @@ def integrate(lrow, lcol, inv_diag, Keff, m_rows, c_rows, free, q_static, x_node
             if not (np.isfinite(lam[p]) and abs(lam[p]) < 1e6 and abs(y_new[head]) < 100.0):
                 return step + 1
         for j in range(n_d):
-            out_dropper[step + 1, j] = d_k[j] * max(0.0, d_e0[j] + u[d_m[j]] - u[d_c[j]])
+            e = d_e0[j] + u[d_m[j]] - u[d_c[j]]
+            out_dropper[step + 1, j] = d_k[j] * (max(0.0, e) if tension_only else e)
         for k in range(len(sup_dofs)):
             out_uplift[step + 1, k] = u[sup_dofs[k]]
         if not np.isfinite(u[d_c[0]]):

@@ -67,7 +67,7 @@ class InitialState:
 
 
 def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: PantographMatrices, x0: np.ndarray,
-                  z_ref: float, k_contact: float, max_iterations: int = 50) -> InitialState:
+                  z_ref: float, k_contact: float, tension_only: bool = True, max_iterations: int = 50) -> InitialState:
     """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run)."""
     try:
         kp_inv = np.linalg.inv(pan.K)
@@ -78,7 +78,7 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
     dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     kd, e0 = asm.dropper_stiffness, state.dropper_elongation
     shapes = [_shape(mesh.x_contact, x, mesh.dof_contact) for x in x0]
-    slack = e0 < 0.0
+    slack = (e0 < 0.0) & tension_only
     n = len(state.q)
     for _ in range(max_iterations):
         A = asm.K.copy()
@@ -108,7 +108,7 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
             raise SimulationError("a pantograph does not reach the contact wire at its start position")
         u = u_f + lam @ Z
         delta = u[dm] - u[dc]
-        now = e0 + delta < 0.0
+        now = (e0 + delta < 0.0) & tension_only
         if np.array_equal(now, slack):
             break
         slack = now

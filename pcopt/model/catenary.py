@@ -70,6 +70,7 @@ class Catenary:
     damping: RayleighDamping = field(default_factory=lambda: RayleighDamping(alpha=0.0125, beta=1e-4))
     dropper_damping: RayleighDamping | None = None  # None: the catenary-wide damping
     tension_efficiency: float = 1.0  # eta: wire tension at rest is eta * T (tensioning device)
+    tension_only_droppers: bool = True  # False: droppers also push (a bilateral spring), for comparison
 
     def __post_init__(self) -> None:
         require(bool(self.name), field="name", reason="must not be empty")
