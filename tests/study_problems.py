@@ -4,6 +4,7 @@
 ``fail_above`` raise a SimulationError, x1 above ``crash_above`` an unexpected ZeroDivisionError),
 and a log of every simulation start/end appended to ``$PCOPT_TEST_SIM_LOG`` (one line per event:
 ``start|end <pid> <x1!r> ...``), so tests can count what was simulated, even across processes.
+``repeat`` driver: batches full of repeated designs.
 
 Import it after putting this folder on ``sys.path`` and call :func:`register`; the class is
 pickled by value, so loky and dask workers need not import this module.
@@ -15,7 +16,9 @@ import sys
 import time
 
 import cloudpickle
+import numpy as np
 
+from pcopt.driver import BUILTIN_DRIVERS, Driver, Option
 from pcopt.errors import InputError, SimulationError
 from pcopt.problem import BUILTIN_PROBLEMS, Outcome
 from pcopt.problems.analytic import ZDT1
@@ -73,3 +76,37 @@ def read_log(path) -> list[tuple[str, int, tuple[float, ...]]]:
 
 def register() -> None:
     BUILTIN_PROBLEMS.setdefault("slow_zdt1", f"{__name__}:SlowZDT1")
+    BUILTIN_DRIVERS.setdefault("repeat", f"{__name__}:RepeatDriver")
+
+
+class RepeatDriver(Driver):
+    """Asks ``n_rounds`` batches of ``batch`` designs drawn with replacement from ``n_distinct``
+    random designs: many repeats inside and across batches (dedup and cache tests)."""
+
+    name = "repeat"
+    options = (Option(name="n_rounds", type=int, default=3, low=1),
+               Option(name="batch", type=int, default=6, low=1),
+               Option(name="n_distinct", type=int, default=4, low=1))
+
+    def _setup(self):
+        rng = np.random.default_rng(self.seed)
+        self.pool = self.problem.lower + rng.random((self.settings["n_distinct"], self.problem.n_var)) * (
+            self.problem.upper - self.problem.lower)
+        self.rng = rng
+        self.rounds = 0
+
+    def _finished(self):
+        return self.rounds >= self.settings["n_rounds"]
+
+    def _ask(self, max_designs):
+        return self.pool[self.rng.integers(0, len(self.pool), self.settings["batch"])]
+
+    def _tell(self, designs, evaluations):
+        self.rounds += 1
+
+    def _state(self):
+        return {"rng": self.rng.bit_generator.state, "rounds": self.rounds}
+
+    def _restore(self, state):
+        self.rng.bit_generator.state = state["rng"]
+        self.rounds = state["rounds"]

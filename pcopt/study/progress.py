@@ -1,0 +1,57 @@
+"""Progress bar on stderr: evaluations done of total, cache hits, failures, rate, ETA, best objectives."""
+from __future__ import annotations
+
+import math
+import sys
+from typing import Iterable, Sequence
+
+from tqdm import tqdm
+
+from ..problem import Evaluation, Status
+
+
+class StudyProgress:
+    """Counts every design told to the driver (``update`` is the evaluator's ``on_result``).
+
+    ``best`` shows, per objective, the lowest value among feasible evaluations so far (at
+    most the first two objectives, to keep the line short).
+    """
+
+    def __init__(self, *, name: str, total: int | None, initial: int, objectives: Sequence[str],
+                 seen: Iterable[Evaluation] = (), enabled: bool = True):
+        self.objectives = tuple(objectives)[:2]
+        self.best = [math.inf] * len(self.objectives)
+        self.hits = self.failures = self.simulated = 0
+        for evaluation in seen:
+            self._track_best(evaluation)
+        self.bar = tqdm(total=total, initial=initial, desc=name, unit="eval", file=sys.stderr, dynamic_ncols=True,
+                        mininterval=0.5, smoothing=0.05, disable=not enabled)
+        self.bar.set_postfix_str(self._postfix(), refresh=False)
+
+    def update(self, evaluation: Evaluation, source: str) -> None:
+        if source == "simulated":
+            self.simulated += 1
+        else:
+            self.hits += 1
+        if evaluation.status is Status.FAILED:
+            self.failures += 1
+        self._track_best(evaluation)
+        self.bar.set_postfix_str(self._postfix(), refresh=False)
+        self.bar.update(1)
+
+    def _track_best(self, evaluation: Evaluation) -> None:
+        if evaluation.feasible:
+            self.best = [min(b, f) for b, f in zip(self.best, evaluation.objectives)]
+
+    def _postfix(self) -> str:
+        best = " ".join(f"{n}={b:.4g}" for n, b in zip(self.objectives, self.best) if math.isfinite(b))
+        return f"hits={self.hits} failed={self.failures}" + (f" best {best}" if best else "")
+
+    def close(self) -> None:
+        self.bar.close()
+
+    def __enter__(self) -> "StudyProgress":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

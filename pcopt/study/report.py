@@ -1,0 +1,63 @@
+"""Text report of a study: the Pareto front with the benchmark design as a reference row."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from .loop import StudyResult
+
+MAX_ROWS = 30
+
+
+def front_table(result: StudyResult, *, max_rows: int = MAX_ROWS) -> pd.DataFrame:
+    """Benchmark row first, then up to ``max_rows`` front designs (evenly spread along the front),
+    with each objective's change against the benchmark in %."""
+    front = result.front
+    if len(front) > max_rows:
+        front = front.iloc[np.unique(np.linspace(0, len(front) - 1, max_rows).round().astype(int))]
+    rows = []
+    ref = result.reference
+    if ref is not None:
+        rows.append({"design": "benchmark", **dict(zip(result.objectives, ref.objectives)),
+                     "feasible": "yes" if ref.feasible else ("failed" if ref.error else "no")})
+    for _, row in front.iterrows():
+        entry = {"design": row["key"][:12], **{o: row[o] for o in result.objectives}, "feasible": "yes"}
+        if ref is not None:
+            for o, r in zip(result.objectives, ref.objectives):
+                entry[f"{o} vs benchmark"] = _change(row[o], r)
+        rows.append(entry)
+    return pd.DataFrame(rows)
+
+
+def _change(value: float, reference: float) -> str:
+    if not (math.isfinite(reference) and reference != 0 and math.isfinite(value)):
+        return ""
+    return f"{100.0 * (value / reference - 1.0):+.1f}%"
+
+
+def format_report(result: StudyResult) -> str:
+    s = result.summary
+    lines = [f"study {result.name!r} ({result.status}) in {result.store}",
+             f"{s.n_evaluations} evaluations: {s.n_simulated} simulated, {s.n_cached} cached, {s.n_failed} failed, "
+             f"{s.n_feasible} feasible; this run simulated {result.simulated_now} and took "
+             f"{result.run_s:.1f} s (all runs {result.elapsed_s:.1f} s)"]
+    table = front_table(result)
+    n_front = len(result.front)
+    if n_front == 0:
+        lines.append("no feasible design yet")
+    shown = "" if n_front <= MAX_ROWS else f", {MAX_ROWS} shown"
+    lines.append(f"Pareto front: {n_front} designs{shown}")
+    if len(table):
+        lines.append(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if result.reference is not None and n_front:
+        better = _dominating(result)
+        lines.append(f"{better} front designs beat the benchmark on every objective")
+    return "\n".join(lines)
+
+
+def _dominating(result: StudyResult) -> int:
+    ref = np.asarray(result.reference.objectives, dtype=float)
+    F = result.front[list(result.objectives)].to_numpy(dtype=float)
+    return int(np.count_nonzero(np.all(F < ref, axis=1)))
