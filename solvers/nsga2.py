@@ -1,0 +1,136 @@
+"""NSGA-II (fast non-dominated sorting + crowding distance) through pymoo's ask/tell.
+
+* Every design pymoo proposes is snapped to the variables' resolutions (a repair operator),
+  and duplicates are eliminated by the snapped design — against the population and within the
+  offspring — so the population keeps one copy of each design; a design proposed again later
+  is answered by the store without simulating.
+* Failed evaluations get objectives and constraints of ``FAILED_VALUE`` (finite, so sorting
+  and crowding stay well defined): they are dominated, and infeasible when there are constraints.
+* State: the pymoo algorithm object (its population and its random generator) is pickled
+  whole by the store after every generation; restoring it continues exactly.
+Budget: ``pop_size + (n_gen - 1) * n_offsprings`` designs, capped by ``max_evaluations``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.duplicate import DuplicateElimination
+from pymoo.core.evaluator import Evaluator as PymooEvaluator
+from pymoo.core.problem import Problem as PymooProblem
+from pymoo.core.repair import Repair
+from pymoo.core.termination import NoTermination
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.problems.static import StaticProblem
+
+from pcopt.driver import Driver, Option
+from pcopt.problem import Variable
+
+FAILED_VALUE = 1e12  # objective and constraint value given to pymoo for a failed evaluation
+
+
+class SnapRepair(Repair):
+    """Snap every proposed design to the variables' bounds and resolutions."""
+
+    def __init__(self, variables: tuple[Variable, ...]):
+        super().__init__()
+        self.variables = variables
+
+    def _do(self, problem, X, **kwargs):
+        return np.array([[v.snap(xi) for v, xi in zip(self.variables, x)] for x in np.atleast_2d(X)], dtype=float)
+
+
+class SnappedDuplicates(DuplicateElimination):
+    """Duplicates are designs with the same snapped values (hash-based, O(n))."""
+
+    def __init__(self, variables: tuple[Variable, ...]):
+        super().__init__()
+        self.variables = variables
+
+    def _key(self, x) -> tuple[float, ...]:
+        return tuple(v.snap(xi) for v, xi in zip(self.variables, x))
+
+    def _do(self, pop, other, is_duplicate):
+        keys = [self._key(x) for x in pop.get("X")]
+        seen = set() if other is None else {self._key(x) for x in other.get("X")}
+        for i, key in enumerate(keys):
+            if key in seen:
+                is_duplicate[i] = True
+            elif other is None:
+                seen.add(key)
+        return is_duplicate
+
+
+class NSGA2Driver(Driver):
+    name = "nsga2"
+    options = (
+        Option(name="pop_size", type=int, default=40, low=4, high=100_000, doc="population size"),
+        Option(name="n_gen", type=int, default=25, low=1, high=1_000_000, doc="generations, the first included"),
+        Option(name="n_offsprings", type=int, default=0, low=0, high=100_000, doc="offspring per generation; 0: pop_size"),
+        Option(name="crossover_prob", type=float, default=0.9, low=0.0, high=1.0, doc="SBX crossover probability"),
+        Option(name="crossover_eta", type=float, default=15.0, low=1.0, high=200.0, doc="SBX distribution index"),
+        Option(name="mutation_eta", type=float, default=20.0, low=1.0, high=200.0, doc="polynomial mutation index"),
+    )
+
+    def _setup(self) -> None:
+        s, problem = self.settings, self.problem
+        self.n_offsprings = s["n_offsprings"] or s["pop_size"]
+        self.n_gen = s["n_gen"]
+        self.algorithm = NSGA2(pop_size=s["pop_size"], n_offsprings=self.n_offsprings, sampling=FloatRandomSampling(),
+                               crossover=SBX(prob=s["crossover_prob"], eta=s["crossover_eta"]),
+                               mutation=PM(eta=s["mutation_eta"]), repair=SnapRepair(problem.variables),
+                               eliminate_duplicates=SnappedDuplicates(problem.variables))
+        bounds = PymooProblem(n_var=problem.n_var, n_obj=len(problem.objectives),
+                              n_ieq_constr=len(problem.constraints), xl=problem.lower, xu=problem.upper)
+        self.algorithm.setup(bounds, termination=NoTermination(), seed=self.seed, verbose=False)
+        self.generations_told = 0
+        self._pending = None  # the population asked for and not yet told
+
+    @property
+    def planned_evaluations(self) -> int:
+        return self.settings["pop_size"] + (self.n_gen - 1) * self.n_offsprings
+
+    def _finished(self) -> bool:
+        return self.generations_told >= self.n_gen
+
+    def _ask(self, max_designs: int) -> np.ndarray:
+        if self._finished():
+            return np.empty((0, self.problem.n_var))
+        if self._pending is None:
+            self._pending = self.algorithm.ask()
+        return self._pending.get("X")
+
+    def _tell(self, designs: np.ndarray, evaluations) -> None:
+        pop = self._pending[:len(evaluations)]
+        if not np.array_equal(pop.get("X"), designs):
+            raise ValueError("told designs are not the ones asked for")
+        F = np.array([_finite(e.objectives) for e in evaluations], dtype=float).reshape(len(pop), -1)
+        out = {"F": F}
+        if self.problem.constraints:
+            out["G"] = np.array([_finite(e.constraints) for e in evaluations], dtype=float).reshape(len(pop), -1)
+        PymooEvaluator().eval(StaticProblem(self.algorithm.problem, **out), pop)
+        self.algorithm.tell(infills=pop)
+        self._pending = None
+        self.generations_told += 1
+
+    def _state(self):
+        if self._pending is not None:
+            raise RuntimeError("the NSGA-II state is taken between ask and tell")
+        return {"algorithm": self.algorithm, "generations_told": self.generations_told}
+
+    def _restore(self, state) -> None:
+        self.algorithm = state["algorithm"]
+        self.generations_told = int(state["generations_told"])
+        self._pending = None
+
+    def population(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current population: designs X (n, n_var) and objectives F (n, n_obj)."""
+        pop = self.algorithm.pop
+        return pop.get("X"), pop.get("F")
+
+
+def _finite(values) -> list[float]:
+    return [v if math.isfinite(v) else FAILED_VALUE for v in values]

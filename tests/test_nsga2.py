@@ -1,0 +1,124 @@
+"""NSGA-II driver: convergence on analytic fronts, snapped-duplicate elimination, determinism, exact resume."""
+from __future__ import annotations
+
+import dataclasses
+import math
+import pickle
+
+import numpy as np
+import pytest
+from pymoo.indicators.hv import HV
+
+from pcopt.driver import make_driver
+from pcopt.evaluator import Evaluator
+from pcopt.problem import Evaluation, Status, make_problem
+from pcopt.store import MemoryStore
+
+
+def run(driver, problem, *, rounds=None, evaluator=None):
+    evaluator = evaluator or Evaluator(problem, MemoryStore())
+    n = 0
+    while not driver.done and (rounds is None or n < rounds):
+        designs = driver.ask()
+        driver.tell(designs, evaluator.evaluate_batch(designs))
+        n += 1
+    return driver
+
+
+def hypervolume(driver, ref):
+    X, F = driver.population()
+    return HV(ref_point=np.array(ref))(F)
+
+
+def test_zdt1_front_is_found():
+    problem = make_problem("zdt1", {"n_var": 6})
+    driver = run(make_driver("nsga2", problem, {"pop_size": 40, "n_gen": 60, "seed": 0}), problem)
+    assert driver.n_told == 2400 and driver.done
+    assert hypervolume(driver, (1.1, 1.1)) >= 0.85  # the true front gives 0.877
+
+
+def test_bnh_constrained_front_is_found_and_feasible():
+    problem = make_problem("bnh")
+    driver = run(make_driver("nsga2", problem, {"pop_size": 60, "n_gen": 50, "seed": 1}), problem)
+    X = driver.population()[0]
+    assert all(problem.evaluate(x).feasible for x in X)
+    assert hypervolume(driver, (140.0, 50.0)) >= 5200  # seeds 0-3 reach 5219-5232; the continuous true front: about 5285
+
+
+def test_designs_are_snapped_and_never_duplicated():
+    problem = make_problem("zdt1", {"n_var": 3})
+    problem.variables = tuple(dataclasses.replace(v, resolution=0.1) for v in problem.variables)  # an 11-point grid
+    driver = make_driver("nsga2", problem, {"pop_size": 20, "n_gen": 8, "seed": 2})
+    evaluator = Evaluator(problem, MemoryStore())
+    while not driver.done:
+        population = {tuple(x) for x in driver.population()[0]} if driver.generations_told else set()
+        designs = driver.ask()
+        keys = [tuple(problem.snap(x)) for x in designs]
+        assert all(tuple(x) == k for x, k in zip(designs, keys))  # already on the grid
+        assert len(set(keys)) == len(keys)  # no duplicate in a batch
+        assert not set(keys) & population  # none already in the population
+        driver.tell(designs, evaluator.evaluate_batch(designs))
+
+
+def test_same_seed_same_run_other_seed_other_run():
+    problem = make_problem("zdt1", {"n_var": 4})
+    a, b, c = (run(make_driver("nsga2", problem, {"pop_size": 12, "n_gen": 6, "seed": s}), problem) for s in (5, 5, 6))
+    assert np.array_equal(a.population()[0], b.population()[0])
+    assert not np.array_equal(a.population()[0], c.population()[0])
+
+
+@pytest.mark.parametrize("stop_after", [1, 3])
+def test_restored_state_continues_exactly(stop_after):
+    problem = make_problem("bnh")
+    settings = {"pop_size": 12, "n_gen": 6, "seed": 4}
+    whole = run(make_driver("nsga2", problem, settings), problem)
+    first = run(make_driver("nsga2", problem, settings), problem, rounds=stop_after)
+    state = pickle.loads(pickle.dumps(first.state()))  # what a checkpoint holds
+    first.ask()  # a generation asked and lost in a kill: must not matter
+    resumed = make_driver("nsga2", problem, settings)
+    resumed.restore(state)
+    assert resumed.n_told == first.n_told
+    run(resumed, problem)
+    assert np.array_equal(resumed.population()[0], whole.population()[0])
+    assert np.array_equal(resumed.population()[1], whole.population()[1])
+
+
+def test_state_between_ask_and_tell_is_refused():
+    problem = make_problem("zdt1")
+    driver = make_driver("nsga2", problem, {"pop_size": 8, "n_gen": 2})
+    driver.ask()
+    with pytest.raises(RuntimeError, match="between ask and tell"):
+        driver.state()
+
+
+def test_failed_evaluations_are_dominated_and_infeasible():
+    problem = make_problem("bnh")
+    driver = make_driver("nsga2", problem, {"pop_size": 10, "n_gen": 4, "seed": 3})
+    evaluator = Evaluator(problem, MemoryStore())
+    failed_x = set()
+    while not driver.done:
+        designs = driver.ask()
+        evaluations = evaluator.evaluate_batch(designs)
+        # fail every design with x1 > 2.5, as a diverged simulation would
+        evaluations = [problem.failed(e.x, "diverged") if e.x[0] > 2.5 else e for e in evaluations]
+        failed_x |= {e.x for e in evaluations if e.status is Status.FAILED}
+        driver.tell(designs, evaluations)
+    assert failed_x
+    X = driver.population()[0]
+    assert not {tuple(x) for x in X} & failed_x  # enough feasible designs to push every failed one out
+
+
+def test_common_budget_cuts_a_generation():
+    problem = make_problem("zdt1")
+    driver = run(make_driver("nsga2", problem, {"pop_size": 10, "n_gen": 5, "max_evaluations": 25, "seed": 0}), problem)
+    assert driver.n_told == 25 and driver.done and driver.planned_evaluations == 50
+
+
+def test_told_designs_must_be_the_asked_ones():
+    problem = make_problem("zdt1", {"n_var": 2})
+    driver = make_driver("nsga2", problem, {"pop_size": 4, "n_gen": 2})
+    designs = driver.ask()
+    fake = [Evaluation(x=tuple(x), objectives=(0.0, 0.0), constraints=()) for x in designs]
+    with pytest.raises(ValueError, match="not the ones asked"):
+        driver.tell(designs[::-1] + 0.01, fake)
+    assert math.isfinite(designs.sum())
