@@ -90,7 +90,9 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     pad = influence_pad(L, mesh)
     x0 = x_start + scenario.pantograph_spacing * np.arange(scenario.n_pantographs)[::-1]
     pan = pantograph_matrices(pantograph, v, a0, a1)
-    z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]])
+    # head reference: static contact-wire height at a support, pressed in by the static uplift
+    z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]) \
+        + pantograph.static_uplift / scenario.contact_stiffness
     init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers)
     Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_steps = int(math.ceil((x_end - x_start) / (v * dt)))

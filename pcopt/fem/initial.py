@@ -26,6 +26,10 @@ class PantographMatrices:
 
 
 def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: float) -> PantographMatrices:
+    """Chain matrices about the reference state: the head pressing a rigid wire at the support
+    height with the static uplift, every spring above the frame carrying it, the frame spring
+    at rest. So a pantograph on a rigid wire presses with exactly its static uplift, and only
+    the aerodynamic part of the frame force is left as an external load there."""
     n = len(pantograph.stages)
     M, C, K = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
     for i, stage in enumerate(pantograph.stages):
@@ -37,7 +41,8 @@ def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: flo
                 A[i - 1, i] -= value
                 A[i, i - 1] -= value
     force = np.zeros(n)
-    force[0] = pantograph.uplift_at(speed)
+    force[0] = pantograph.uplift_at(speed) - pantograph.static_uplift
+    force[-1] += pantograph.static_uplift  # carried up the preloaded springs to the head
     return PantographMatrices(M=M, C=C, K=K, Kinv=np.linalg.inv(K + a0 * M + a1 * C), force=force)
 
 
