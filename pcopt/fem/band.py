@@ -133,23 +133,26 @@ def step_solve(m_rows, c_rows, p_pad, q_pad, free, lrow, lcol, inv_diag, y_pad, 
     """out = A^-1 (M p + C q), the product fused into the forward substitution.
 
     ``p_pad``/``q_pad``/``y_pad`` hold their n values at offset bw with bw zeros either side;
-    ``free`` is 0 at constrained DOFs (right-hand side zeroed) and 1 elsewhere.
+    ``free`` is 0 at constrained DOFs (right-hand side zeroed) and 1 elsewhere. Both
+    substitutions are written column-wise (each new value updates the next bw right-hand
+    sides at once), which keeps the serial dependency per row to one multiply-add.
     """
     n = len(inv_diag)
     bw = lrow.shape[1] - 1
     width = 2 * bw + 1
+    y_pad[:] = 0.0  # accumulates the updates of the forward pass
     for i in range(n):
         r = 0.0
         for k in range(width):
             r += m_rows[i, k] * p_pad[i + k] + c_rows[i, k] * q_pad[i + k]
-        s = r * free[i]
-        for k in range(bw):
-            s -= lrow[i, k] * y_pad[i + k]
-        y_pad[i + bw] = s * inv_diag[i]
-    for i in range(n - 1, -1, -1):
-        s = y_pad[i + bw]
+        yi = (r * free[i] - y_pad[i + bw]) * inv_diag[i]
+        y_pad[i + bw] = yi
         for k in range(1, bw + 1):
-            s -= lcol[i, k] * y_pad[i + bw + k]
-        s *= inv_diag[i]
-        y_pad[i + bw] = s
-        out[i] = s
+            y_pad[i + bw + k] += lcol[i, k] * yi
+    for k in range(bw):
+        y_pad[n + bw + k] = 0.0
+    for i in range(n - 1, -1, -1):
+        xi = y_pad[i + bw] * inv_diag[i]
+        out[i] = xi
+        for k in range(bw):
+            y_pad[i + k] -= lrow[i, k] * xi
