@@ -8,6 +8,8 @@
   and crowding stay well defined): they are dominated, and infeasible when there are constraints.
 * State: the pymoo algorithm object (its population and its random generator) is pickled
   whole by the store after every generation; restoring it continues exactly.
+* ``include_reference``: the problem's reference (benchmark) design is the first member of the
+  initial population, the others uniform random (a designer starts from today's design).
 Budget: ``pop_size + (n_gen - 1) * n_offsprings`` designs, capped by ``max_evaluations``.
 """
 from __future__ import annotations
@@ -64,6 +66,19 @@ class SnappedDuplicates(DuplicateElimination):
         return is_duplicate
 
 
+class ReferenceSampling(FloatRandomSampling):
+    """Uniform random designs, the first replaced by the problem's reference (benchmark) design."""
+
+    def __init__(self, reference):
+        super().__init__()
+        self.reference = np.asarray(reference, dtype=float)
+
+    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
+        X = super()._do(problem, n_samples, *args, random_state=random_state, **kwargs)
+        X[0] = self.reference
+        return X
+
+
 class NSGA2Driver(Driver):
     name = "nsga2"
     options = (
@@ -73,13 +88,17 @@ class NSGA2Driver(Driver):
         Option(name="crossover_prob", type=float, default=0.9, low=0.0, high=1.0, doc="SBX crossover probability"),
         Option(name="crossover_eta", type=float, default=15.0, low=1.0, high=200.0, doc="SBX distribution index"),
         Option(name="mutation_eta", type=float, default=20.0, low=1.0, high=200.0, doc="polynomial mutation index"),
+        Option(name="include_reference", type=bool, default=False,
+               doc="put the problem's reference (benchmark) design in the initial population"),
     )
 
     def _setup(self) -> None:
         s, problem = self.settings, self.problem
         self.n_offsprings = s["n_offsprings"] or s["pop_size"]
         self.n_gen = s["n_gen"]
-        self.algorithm = NSGA2(pop_size=s["pop_size"], n_offsprings=self.n_offsprings, sampling=FloatRandomSampling(),
+        reference = problem.reference_design() if s["include_reference"] else None
+        sampling = FloatRandomSampling() if reference is None else ReferenceSampling(problem.snap(reference))
+        self.algorithm = NSGA2(pop_size=s["pop_size"], n_offsprings=self.n_offsprings, sampling=sampling,
                                crossover=SBX(prob=s["crossover_prob"], eta=s["crossover_eta"]),
                                mutation=PM(eta=s["mutation_eta"]), repair=SnapRepair(problem.variables),
                                eliminate_duplicates=SnappedDuplicates(problem.variables))

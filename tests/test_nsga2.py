@@ -122,3 +122,12 @@ def test_told_designs_must_be_the_asked_ones():
     with pytest.raises(ValueError, match="not the ones asked"):
         driver.tell(designs[::-1] + 0.01, fake)
     assert math.isfinite(designs.sum())
+
+
+def test_reference_design_can_seed_the_initial_population():
+    problem = make_problem("bnh")
+    problem.reference_design = lambda: (1.0, 1.0)
+    designs = make_driver("nsga2", problem, {"pop_size": 6, "n_gen": 2, "include_reference": True, "seed": 0}).ask()
+    assert tuple(designs[0]) == (1.0, 1.0) and len({tuple(d) for d in designs}) == 6
+    plain = make_driver("nsga2", problem, {"pop_size": 6, "n_gen": 2, "seed": 0}).ask()
+    assert tuple(plain[0]) != (1.0, 1.0) and np.array_equal(plain[1:], designs[1:])

@@ -149,3 +149,36 @@ def test_bare_names_resolve_to_shipped_studies(tmp_path, monkeypatch):
 def test_shipped_studies_load(name):
     spec = load_study(resolve_study_file(name))
     assert spec.problem.name == "catenary_pantograph22" and spec.driver.name == "nsga2"
+
+
+REAL = """
+[study]
+name = "real"
+
+[problem]
+name = "catenary_pantograph22"
+speeds_kmh = [160]
+filter_hz = 20.0
+
+[problem.bounds]
+d1 = [0.94, 1.10]
+T_cw = [16000.0, 35000.0]
+
+[driver]
+name = "nsga2"
+"""
+
+
+@pytest.mark.parametrize("old,new,field,reason", [
+    ("d1 = [0.94, 1.10]", "d1 = [1.10, 0.94]", "problem.bounds.d1", "must be below"),
+    ("d1 = [0.94, 1.10]", "d1 = [0.94, 1.30]", "problem.bounds.d1", "not shorter than the encumbrance"),
+    ("T_cw = [16000.0, 35000.0]", "T_cw = [2000.0, 35000.0]", "problem.bounds.T_cw", "not below the wave speed"),
+    ("d1 = [0.94, 1.10]", "d1 = [0.94, 1.10]\nq1 = [0, 1]", "problem.bounds.q1", "unknown variable"),
+    ("d1 = [0.94, 1.10]", 'd1 = "wide"', "problem.bounds.d1", "list of numbers"),
+    ("speeds_kmh = [160]\n", "", "problem.speeds_kmh", "missing required key"),
+    ("filter_hz = 20.0", 'filter_hz = "20"', "problem.filter_hz", "finite number"),
+])
+def test_bad_real_problem_files(tmp_path, old, new, field, reason):
+    assert old in REAL
+    path, error = bad(tmp_path, REAL.replace(old, new, 1))
+    assert (error.field, error.source) == (field, path) and reason in error.reason

@@ -21,7 +21,8 @@ def front_table(result: StudyResult, *, max_rows: int = MAX_ROWS) -> pd.DataFram
     ref = result.reference
     if ref is not None:
         rows.append({"design": "benchmark", **dict(zip(result.objectives, ref.objectives)),
-                     "feasible": "yes" if ref.feasible else ("failed" if ref.error else "no")})
+                     "feasible": "yes" if ref.feasible else ("failed" if ref.error else "no"),
+                     **{f"{o} vs benchmark": "" for o in result.objectives}})
     for _, row in front.iterrows():
         entry = {"design": row["key"][:12], **{o: row[o] for o in result.objectives}, "feasible": "yes"}
         if ref is not None:

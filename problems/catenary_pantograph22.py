@@ -1,0 +1,184 @@
+"""The 22-parameter pantograph-catenary problem (physics reference §2) on the benchmark models.
+
+One design = one simulation per speed of the ``benchmark`` catenary and pantograph with the
+design's dropper lengths and spacings, wire tensions, static uplift and pantograph masses,
+dampings and stiffnesses (variables: :mod:`cp22_settings`).
+
+* Spacings: the five spacings of a design are scaled to sum to half the span, 27.5 m
+  (L_i <- 27.5 L_i / sum L); the design variables are their proportions. The scaled spacings
+  are reported as metrics ``spacing1_m`` ... ``spacing5_m``.
+* Objectives (N): ``F_d`` = sum_i w_i |F_m(v_i) - F_target(v_i)|, F_target(v) = 0.00097 v^2 + 70
+  (v in km/h), and ``sigma`` = sum_i w_i sigma(v_i) of the filtered contact force.
+* Constraints (g <= 0 feasible), per speed: ``Fm_low``/``Fm_high`` (mean inside the window
+  of the ``constraints`` preset, en50367-ac or en50367-dc3kv), ``sigma_ratio`` (sigma < 0.3 F_m),
+  ``Fmax`` (max < 350 N), ``Fmin`` (min > 0 N), ``uplift`` (uplift at supports <= 120 mm, in
+  mm); static: ``slack_droppers`` (mm of slack at rest, see :func:`slack_measure`) and ``height_band`` (mm outside the
+  contact-wire height band, ``height_band_mm`` relative to the support height, default
+  [-110, 20]: at most twice the benchmark pre-sag, no hog above 20 mm).
+
+Settings: ``speeds_kmh`` (required), ``weights`` (default equal, summing to 1; used as given),
+``constraints`` ("en50367-ac"), ``filter_hz`` (20), ``bounds`` (overrides), ``variables``
+(a subset of the 22 names; the others stay at the benchmark), ``uplift`` = "variable"
+(F_static is a design variable) | "target" (the static uplift at each speed is F_target(v),
+so that with no aerodynamic force the mean force sits on the target) | a number (N, fixed),
+and ``height_band_mm``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from pcopt import SIMULATOR_VERSION
+from pcopt.model import Scenario, builtin_catenary, builtin_pantograph, mirrored_droppers
+from pcopt.model.pantograph import PantographStage
+from pcopt.errors import InputError
+from pcopt.problem import Constraint, Objective, Outcome, Problem
+from pcopt.simulator import simulate
+from pcopt.standards import mean_force_window, target_mean_force
+
+from .cp22_settings import (BASELINE, HALF_SPAN, KNOWN, UPLIFT_MODES, _err, _number, active_names, build_variables,
+                            number_list)
+
+SIGMA_RATIO = 0.3  # sigma < 0.3 F_m
+MAX_FORCE = 350.0  # N
+MAX_UPLIFT_MM = 120.0  # mm
+DEFAULT_HEIGHT_BAND_MM = (-110.0, 20.0)
+PER_SPEED = ("Fm_low", "Fm_high", "sigma_ratio", "Fmax", "Fmin", "uplift")
+STAGES = ("frame", "upper", "head")
+
+
+def slack_measure(static) -> float:
+    """The ``slack_droppers`` constraint, mm: > 0 (the total slack) when any dropper is slack at rest,
+    else <= 0 (minus the smallest stretch). Zero exactly at the feasibility boundary, and graded
+    on both sides, unlike the slack count, so that a driver can tell a nearly taut design from a
+    hopeless one."""
+    messenger = np.interp(static.dropper_x, static.x_messenger, static.z_messenger)  # droppers are mesh nodes
+    deficit_mm = 1000.0 * (np.asarray(static.dropper_lengths) - (messenger - static.contact_height_at_droppers))
+    if static.n_slack == 0:
+        return float(min(deficit_mm.max(), 0.0))
+    return float(max(deficit_mm[deficit_mm > 0].sum(), 1e-3))
+
+
+def _tag(speed_kmh: float) -> str:
+    return f"{speed_kmh:g}kmh".replace(".", "p")
+
+
+class CatenaryPantograph22(Problem):
+    name = "catenary_pantograph22"
+    simulator_version = SIMULATOR_VERSION
+
+    def __init__(self, *, settings=None):
+        super().__init__(settings=settings)
+        s = self.settings
+        unknown = sorted(set(s) - set(KNOWN))
+        if unknown:
+            raise _err(unknown[0], f"unknown setting; known: {list(KNOWN)}")
+        if "speeds_kmh" not in s:
+            raise _err("speeds_kmh", "missing required key (list of train speeds, km/h)")
+        self.speeds_kmh = number_list(s["speeds_kmh"], "speeds_kmh")
+        if any(v <= 0 for v in self.speeds_kmh) or len(set(self.speeds_kmh)) != len(self.speeds_kmh):
+            raise _err("speeds_kmh", f"speeds must be > 0 and distinct (got {list(self.speeds_kmh)})")
+        n = len(self.speeds_kmh)
+        self.weights = number_list(s.get("weights", [1.0 / n] * n), "weights", length=n)
+        if any(w <= 0 for w in self.weights):
+            raise _err("weights", f"must be > 0 (got {list(self.weights)})")
+        preset = s.get("constraints", "en50367-ac")
+        try:
+            self.window = mean_force_window(preset)
+        except InputError as exc:
+            raise _err("constraints", exc.reason) from None
+        self.filter_hz = _number(s.get("filter_hz", 20.0), "filter_hz")
+        if not 0 < self.filter_hz <= 200:
+            raise _err("filter_hz", f"must be in (0, 200] Hz (got {self.filter_hz:g})")
+        self.height_band = number_list(list(s.get("height_band_mm", DEFAULT_HEIGHT_BAND_MM)), "height_band_mm", length=2)
+        if self.height_band[0] >= self.height_band[1]:
+            raise _err("height_band_mm", f"lower {self.height_band[0]:g} must be below upper {self.height_band[1]:g}")
+        self.uplift = s.get("uplift", "variable")
+        if isinstance(self.uplift, str):
+            if self.uplift not in UPLIFT_MODES:
+                raise _err("uplift", f"must be one of {list(UPLIFT_MODES)} or a force in N (got {self.uplift!r})")
+        elif _number(self.uplift, "uplift") <= 0:
+            raise _err("uplift", f"a fixed static uplift must be > 0 N (got {self.uplift!r})")
+        self.variables = build_variables(active_names(s, self.uplift), s.get("bounds"))
+        self._check_against_speeds()
+        self.objectives = (Objective(name="F_d", unit="N"), Objective(name="sigma", unit="N"))
+        self.constraints = tuple(Constraint(name=f"{c}_{_tag(v)}") for v in self.speeds_kmh for c in PER_SPEED) + (
+            Constraint(name="slack_droppers", description="droppers slack at rest"),
+            Constraint(name="height_band", unit="mm", description="contact wire outside the height band at rest"))
+        self.catenary = builtin_catenary("benchmark")
+        self.pantograph = builtin_pantograph("benchmark")
+
+    def _check_against_speeds(self) -> None:
+        by_name = {v.name: v for v in self.variables}
+        rho = builtin_catenary("benchmark").contact_wire.mass_per_length
+        t_low = by_name["T_cw"].lower if "T_cw" in by_name else BASELINE["T_cw"]
+        barrier = math.sqrt(t_low / rho) * 3.6
+        if max(self.speeds_kmh) >= barrier:
+            field = "bounds.T_cw" if "T_cw" in by_name else "speeds_kmh"
+            raise _err(field, f"{max(self.speeds_kmh):g} km/h is not below the wave speed {barrier:.0f} km/h "
+                              f"of the lowest contact-wire tension {t_low:g} N")
+        if "F_static" in by_name:
+            f = by_name["F_static"]
+            for v in self.speeds_kmh:
+                if not f.lower <= target_mean_force(v) <= f.upper:
+                    raise _err("bounds.F_static", f"[{f.lower:g}, {f.upper:g}] N does not admit the target mean "
+                                                  f"force {target_mean_force(v):.1f} N at {v:g} km/h")
+
+    def reference_design(self):
+        return tuple(BASELINE[v.name] for v in self.variables)
+
+    def design_values(self, x) -> dict[str, float]:
+        """All 22 values of design ``x`` (the fixed ones at the benchmark), spacings not yet scaled."""
+        values = dict(BASELINE)
+        values.update(zip((v.name for v in self.variables), (float(xi) for xi in x)))
+        if not isinstance(self.uplift, str):
+            values["F_static"] = float(self.uplift)
+        return values
+
+    def models(self, x, speed_kmh: float):
+        """(catenary, pantograph, scenario) of design ``x`` at ``speed_kmh``."""
+        values = self.design_values(x)
+        spacings = np.array([values[f"L{i}"] for i in range(1, 6)])
+        positions, lengths = mirrored_droppers(tuple(spacings * HALF_SPAN / spacings.sum()),
+                                               tuple(values[f"d{i}"] for i in range(1, 6)))
+        cat = self.catenary
+        catenary = dataclasses.replace(
+            cat, dropper_positions=positions, dropper_lengths=lengths,
+            contact_wire=dataclasses.replace(cat.contact_wire, tension=values["T_cw"]),
+            messenger_wire=dataclasses.replace(cat.messenger_wire, tension=values["T_mw"]))
+        stages = tuple(PantographStage(name=s, mass=values[f"m_{s}"], damping=values[f"c_{s}"],
+                                       stiffness=values[f"k_{s}"]) for s in STAGES)
+        uplift = target_mean_force(speed_kmh) if self.uplift == "target" else values["F_static"]
+        pantograph = dataclasses.replace(self.pantograph, stages=stages, static_uplift=uplift)
+        return catenary, pantograph, Scenario.at_kmh(speed_kmh, filter_cutoff=self.filter_hz)
+
+    def _evaluate(self, x) -> Outcome:
+        f_d = sigma = 0.0
+        constraints: list[float] = []
+        metrics: dict[str, float] = {}
+        static = None
+        for v, w in zip(self.speeds_kmh, self.weights):
+            catenary, pantograph, scenario = self.models(x, v)
+            result = simulate(catenary, pantograph, scenario)
+            stats, tag = result.pantographs[0].stats, _tag(v)
+            low, high = self.window.bounds(v)
+            f_d += w * abs(stats.mean - target_mean_force(v))
+            sigma += w * stats.std
+            uplift_mm = 1000.0 * result.max_uplift
+            constraints += [low - stats.mean, stats.mean - high, stats.std - SIGMA_RATIO * stats.mean,
+                            stats.max - MAX_FORCE, -stats.min, uplift_mm - MAX_UPLIFT_MM]
+            metrics.update({f"{k}_{tag}": val for k, val in stats.as_dict().items()})
+            metrics.update({f"uplift_mm_{tag}": uplift_mm, f"static_uplift_{tag}": pantograph.static_uplift,
+                            f"wall_s_{tag}": result.wall_s, f"amplification_{tag}": result.wave.amplification,
+                            f"doppler_{tag}": result.wave.doppler})
+            static = result.static
+        heights_mm = 1000.0 * np.asarray(static.contact_height_at_droppers)
+        lo, hi = self.height_band
+        constraints += [slack_measure(static), float(max(lo - heights_mm.min(), heights_mm.max() - hi))]
+        metrics.update({"n_slack": float(static.n_slack), "height_min_mm": float(heights_mm.min()),
+                        "height_max_mm": float(heights_mm.max()), "wave_speed": result.wave.wave_speed,
+                        "reflection": result.wave.reflection})
+        metrics.update({f"spacing{i + 1}_m": p for i, p in enumerate(np.diff((0.0,) + catenary.dropper_positions[:5]))})
+        return Outcome(objectives=(f_d, sigma), constraints=constraints, metrics=metrics)
