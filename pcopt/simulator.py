@@ -112,7 +112,7 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     lrow, lcol, inv_diag = band.factor_layouts(L)
     free = np.ones(len(u))
     free[asm.end_dofs] = 0.0
-    bad = integrate(lrow, lcol, inv_diag, keff, band.row_storage(asm.M), band.row_storage(asm.C), free, state.q, mesh.x_contact, mesh.dof_contact, consts,
+    bad = integrate(lrow, lcol, inv_diag, keff, *band.csr_pair(asm.M, asm.C), free, state.q, mesh.x_contact, mesh.dof_contact, consts,
                     asm.dropper_dofs[:, 0].copy(), asm.dropper_dofs[:, 1].copy(), asm.dropper_stiffness,
                     state.dropper_elongation, Zd, Zd_lo, pan.Kinv, pan.M, pan.C, pan.force, x0, v, z_ref,
                     scenario.contact_stiffness, pad, n_steps, u, vel, acc, y, yv, ya,

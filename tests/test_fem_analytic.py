@@ -99,21 +99,20 @@ def test_free_wave_travels_at_sqrt_tension_over_density():
     vel, acc = np.zeros(n), np.zeros(n)
     Ku = np.zeros(n)
     band.symv_add(K, u, Ku)
-    Mfull = band.row_storage(M)
+    csr = band.csr_pair(M, np.zeros_like(M))  # undamped: M products only
     acc_rhs = -Ku
     acc_rhs[ends] = 0.0
     m_l = band.cholesky(constrain(M, ends))
     band.solve(m_l, acc_rhs, acc)  # initial acceleration from equilibrium
     free = np.ones(n)
     free[ends] = 0.0
-    zero_rows = np.zeros_like(Mfull)
     steps = 2000  # 0.4 s
     y_pad = np.zeros(n + 2 * bw)
     for _ in range(steps):
         p = np.zeros(n + 2 * bw)
         p[bw:bw + n] = a0 * u + a2 * vel + acc
         out = np.empty(n)
-        band.step_solve(Mfull, zero_rows, p, np.zeros(n + 2 * bw), free, lrow, lcol, inv_diag, y_pad, out)
+        band.step_solve(*csr, p, np.zeros(n + 2 * bw), free, lrow, lcol, inv_diag, y_pad, out)
         an = a0 * (out - u) - a2 * vel - acc
         vel += 0.5 * dt * (acc + an)
         acc, u = an, out

@@ -113,6 +113,16 @@ def row_storage(ab: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(rows)
 
 
+def csr_pair(a: np.ndarray, b: np.ndarray):
+    """Two symmetric band matrices as CSR rows on their joint sparsity: (indptr, indices, a_values, b_values)."""
+    ra, rb = row_storage(a), row_storage(b)
+    bw, n = a.shape[0] - 1, a.shape[1]
+    keep = (ra != 0.0) | (rb != 0.0)
+    rows, offsets = np.nonzero(keep)
+    indptr = np.concatenate([[0], np.cumsum(np.count_nonzero(keep, axis=1))]).astype(np.int64)
+    return indptr, (rows + offsets - bw).astype(np.int64), ra[keep].copy(), rb[keep].copy()
+
+
 def factor_layouts(L: np.ndarray):
     """Contiguous layouts of a band Cholesky factor for fast substitution.
 
@@ -129,8 +139,9 @@ def factor_layouts(L: np.ndarray):
 
 
 @njit(cache=True, fastmath=True)
-def step_solve(m_rows, c_rows, p_pad, q_pad, free, lrow, lcol, inv_diag, y_pad, out):
-    """out = A^-1 (M p + C q), the product fused into the forward substitution.
+def step_solve(indptr, indices, m_values, c_values, p_pad, q_pad, free, lrow, lcol, inv_diag, y_pad, out):
+    """out = A^-1 (M p + C q): M and C as CSR rows (:func:`csr_pair`), the product fused into the
+    forward substitution.
 
     ``p_pad``/``q_pad``/``y_pad`` hold their n values at offset bw with bw zeros either side;
     ``free`` is 0 at constrained DOFs (right-hand side zeroed) and 1 elsewhere. Both
@@ -139,18 +150,16 @@ def step_solve(m_rows, c_rows, p_pad, q_pad, free, lrow, lcol, inv_diag, y_pad, 
     """
     n = len(inv_diag)
     bw = lrow.shape[1] - 1
-    width = 2 * bw + 1
     y_pad[:] = 0.0  # accumulates the updates of the forward pass
     for i in range(n):
         r = 0.0
-        for k in range(width):
-            r += m_rows[i, k] * p_pad[i + k] + c_rows[i, k] * q_pad[i + k]
+        for t in range(indptr[i], indptr[i + 1]):
+            j = indices[t] + bw
+            r += m_values[t] * p_pad[j] + c_values[t] * q_pad[j]
         yi = (r * free[i] - y_pad[i + bw]) * inv_diag[i]
         y_pad[i + bw] = yi
         for k in range(1, bw + 1):
             y_pad[i + bw + k] += lcol[i, k] * yi
-    for k in range(bw):
-        y_pad[n + bw + k] = 0.0
     for i in range(n - 1, -1, -1):
         xi = y_pad[i + bw] * inv_diag[i]
         out[i] = xi

@@ -80,7 +80,12 @@ def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0,
                         b[i] -= s[j] * _seen_by_contact(Zd[j], Zd_lo[j], gs[ai], Ns[ai])
                     else:
                         b[i] -= s[j] * _seen_by_dropper(Zd[j], Zd_lo[j], d_c[-ai - 1], d_m[-ai - 1])
-        sol = np.linalg.solve(A, b) if m > 0 else np.zeros(0)
+        if m == 1:
+            sol = b / A[0, 0]
+        elif m > 1:
+            sol = np.linalg.solve(A, b)
+        else:
+            sol = b
         lam[:] = 0.0
         for i in range(m):
             if idx[i] >= 0:

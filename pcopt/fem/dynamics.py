@@ -46,7 +46,7 @@ def _small_matvec(A, x):
 
 
 @njit(cache=True)
-def integrate(lrow, lcol, inv_diag, Keff, m_rows, c_rows, free, q_static, x_nodes, dof_contact, consts,
+def integrate(lrow, lcol, inv_diag, Keff, mc_indptr, mc_indices, m_values, c_values, free, q_static, x_nodes, dof_contact, consts,
               d_c, d_m, d_k, d_e0, Zd, Zd_lo, pan_Kinv, pan_M, pan_C, pan_f, x0, speed,
               z_ref, k_contact, pad, n_steps, u, v, a, y, yv, ya, active, slack,
               out_force, out_x, out_dropper, sup_dofs, out_uplift, tension_only):
@@ -77,7 +77,7 @@ def integrate(lrow, lcol, inv_diag, Keff, m_rows, c_rows, free, q_static, x_node
     ghh = pan_Kinv[head, head]
     for step in range(n_steps):
         t = (step + 1) * dt
-        band.step_solve(m_rows, c_rows, pv, qv, free, lrow, lcol, inv_diag, y_pad, u_lin)
+        band.step_solve(mc_indptr, mc_indices, m_values, c_values, pv, qv, free, lrow, lcol, inv_diag, y_pad, u_lin)
         for p in range(n_p):  # pantograph predictors and the contact-force responses
             xp = x0[p] + speed * t
             g, N = _shape(x_nodes, xp, dof_contact)
