@@ -105,7 +105,9 @@ def test_pareto_history_design_figures_from_synthetic_data(tmp_path):
     pareto.plot_pareto(frame, ["F_d", "sigma"], tmp_path / "pareto.png", reference={"F_d": 12.0, "sigma": 30.0})
     traces = [history.StudyTrace.from_frame("a", frame, ["F_d", "sigma"], unit="N"),
               history.StudyTrace.from_frame("b", synthetic_evaluations(seed=1), ["F_d", "sigma"], unit="N")]
-    history.plot_history(traces, tmp_path / "history.png")
+    fig = history.plot_history(traces + [history.StudyTrace.from_frame("c", frame, ["F_d"], problem="other")],
+                               tmp_path / "history.png")
+    assert len(fig.axes) == 2  # one panel per problem
     variables = [Variable(name=f"x{i}", lower=0.0, upper=10.0 ** i, unit="m") for i in range(6)]
     design.plot_design(variables, {"knee": [0.5 * 10.0 ** i for i in range(6)],
                                    "benchmark": [0.2 * 10.0 ** i for i in range(6)]}, tmp_path / "design.png")
@@ -118,3 +120,90 @@ def test_an_unknown_image_format_is_an_input_error(tmp_path):
 
     with pytest.raises(InputError, match="must end in"):
         pareto.plot_pareto(synthetic_evaluations(), ["F_d", "sigma"], tmp_path / "front.jpeg2000")
+
+
+# ------------------------------------------------------------------ pcopt plot, on stores made by pcopt study
+
+import sys  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from plot_stores import analytic_store, real_store  # noqa: E402,F401  (session fixtures)
+
+from pcopt.cli import main  # noqa: E402
+
+
+@pytest.mark.parametrize("argv", [
+    ["pareto", "--study", "bnh_a"],
+    ["design", "--study", "bnh_a", "--design", "knee"],
+    ["history"],
+    ["history", "--study", "bnh_a", "--study", "bnh_b"],
+], ids=["pareto", "design", "history-all", "history-two"])
+def test_plot_commands_on_an_analytic_store(analytic_store, tmp_path, capsys, argv):
+    out = tmp_path / "figure.png"
+    assert main(["plot", argv[0], str(analytic_store), *argv[1:], "-o", str(out)]) == 0
+    assert f"figure saved to {out}" in capsys.readouterr().out
+    assert_png(out)
+
+
+def test_plot_design_by_key_prefix(analytic_store, tmp_path):
+    from pcopt.store import open_store
+
+    with open_store(analytic_store, create=False) as store:
+        key = store.pareto_frame("bnh_a")["key"].iloc[-1]
+    out = tmp_path / "design.svg"
+    assert main(["plot", "design", str(analytic_store), "--study", "bnh_a", "--design", key[:10], "-o", str(out)]) == 0
+    assert out.read_text().lstrip().startswith("<?xml") and key[:8] in out.read_text()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["pareto", "{store}"], "--study: the store holds 3 studies"),
+    (["pareto", "{store}", "--study", "nope"], "--study: no study 'nope'"),
+    (["design", "{store}", "--study", "bnh_a", "--design", "zzzz"], "--design: no evaluation of study 'bnh_a'"),
+    (["pareto", "{missing}", "--study", "bnh_a"], "STORE: "),
+    (["history", "{store}", "--study", "bnh_a", "-o", "{tmp}/f.bmpx"], "must end in one of"),
+    (["force", "{store}", "--study", "bnh_a"], "does not simulate at a speed"),
+], ids=["ambiguous-study", "unknown-study", "unknown-key", "missing-store", "bad-suffix", "no-simulator"])
+def test_plot_errors_are_one_line(analytic_store, tmp_path, capsys, argv, message):
+    argv = [a.format(store=analytic_store, missing=tmp_path / "none.sqlite", tmp=tmp_path) for a in argv]
+    if "-o" not in argv:
+        argv += ["-o", str(tmp_path / "f.png")]
+    assert main(["plot", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "f.png").exists()
+
+
+def test_plot_catenary_builtin_and_model_file(tmp_path, capsys):
+    out = tmp_path / "catenary.png"
+    assert main(["plot", "catenary", "--catenary", "benchmark", "-o", str(out)]) == 0
+    assert_png(out)
+    model = REPO_MODELS / "example_catenary.toml"
+    out2 = tmp_path / "model.png"
+    assert main(["plot", "catenary", str(model), "--span", "3", "-o", str(out2)]) == 0
+    assert_png(out2)
+
+
+REPO_MODELS = Path(__file__).resolve().parents[1] / "studies" / "models"
+
+
+def test_plot_force_and_pareto_on_a_real_study(real_store, tmp_path, capsys):
+    for argv in (["pareto"], ["force", "--design", "knee"], ["design"], ["history"]):
+        out = tmp_path / f"{argv[0]}.png"
+        assert main(["plot", argv[0], str(real_store), *argv[1:], "-o", str(out)]) == 0
+        assert_png(out, min_bytes=30_000)
+
+
+def test_plot_simulation_draws_one_panel_per_pantograph(tmp_path):
+    from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
+    from pcopt.plots.force import plot_simulation
+    from pcopt.simulator import simulate
+
+    result = simulate(builtin_catenary("benchmark"), builtin_pantograph("benchmark"),
+                      Scenario.at_kmh(160.0, n_pantographs=2, pantograph_spacing=110.0))
+    fig = plot_simulation(result, tmp_path / "run.png")
+    panels = [ax for ax in fig.axes if ax.get_lines()]
+    assert len(panels) == 2
+    legends = [" ".join(t.get_text() for t in ax.get_legend().get_texts()) for ax in panels]
+    for legend, run in zip(legends, result.pantographs):
+        assert f"{run.stats.mean:.1f} N" in legend and f"σ = {run.stats.std:.1f} N" in legend
+    assert_png(tmp_path / "run.png", min_bytes=30_000)

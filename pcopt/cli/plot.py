@@ -7,6 +7,7 @@ path. ``--design`` takes an evaluation key (or a unique prefix, as ``pcopt show`
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ..errors import InputError
@@ -75,7 +76,11 @@ def run_pareto(args: argparse.Namespace) -> int:
         if len(study.objectives) != 2:
             raise InputError(field="--study", reason=f"study {study.name!r} has {len(study.objectives)} objectives; "
                                                      "the Pareto figure needs two (use `pcopt plot history`)")
+        ok = study.frame["status"].astype(str) == "ok" if len(study.frame) else []
+        choice = _choose(sources, study, sources.KNEE) if any(ok) else None
         plot_pareto(study.frame, study.objectives, path, unit=sources.objective_unit(study),
+                    highlight=choice.key if choice else None,
+                    highlight_label=choice.label.split()[0] if choice else "knee",
                     reference=sources.reference_objectives(study, store, evaluate=True),
                     title=f"study {study.name}: {len(study.frame)} evaluations")
     return _done(path)
@@ -88,8 +93,9 @@ def run_design(args: argparse.Namespace) -> int:
     path = _output(args)
     with sources.open_readonly(args.store) as store:
         study = sources.load_study(store, args.study)
-        key = sources.choose_design(study, args.design)
-        designs = {_design_label(args.design, key): sources.design_x(study, key)}
+        choice = _choose(sources, study, args.design)
+        key = choice.key
+        designs = {choice.label: sources.design_x(study, key)}
         reference = sources.reference_x(study)
         if reference is not None:
             designs["benchmark"] = reference
@@ -122,12 +128,12 @@ def run_force(args: argparse.Namespace) -> int:
     path = _output(args)
     with sources.open_readonly(args.store) as store:
         study = sources.load_study(store, args.study)
-        key = sources.choose_design(study, args.design)
-        x = sources.design_x(study, key)
+        choice = _choose(sources, study, args.design)
+        x = sources.design_x(study, choice.key)
         reference = sources.reference_x(study)
     problem = sources.make_study_problem(study)
     speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
-    results = {_design_label(args.design, key): sources.simulate_design(problem, x, speed)}
+    results = {choice.label: sources.simulate_design(problem, x, speed)}
     if reference is not None:
         results["benchmark"] = sources.simulate_design(problem, reference, speed)
     plot_force_comparison(results, path, title=f"study {study.name}: contact force at {speed:g} km/h")
@@ -161,5 +167,8 @@ def run_catenary(args: argparse.Namespace) -> int:
     return _done(path)
 
 
-def _design_label(which: str, key: str) -> str:
-    return f"knee ({key[:8]})" if which == "knee" else f"design {key[:8]}"
+def _choose(sources, study, which: str):
+    choice = sources.choose_design(study, which)
+    if choice.rule.startswith("no feasible"):
+        print(f"pcopt plot: note: {choice.rule}: showing design {choice.key[:12]}", file=sys.stderr)
+    return choice

@@ -32,7 +32,7 @@ def plot_design(variables: Sequence[Variable], designs: Mapping[str, Sequence[fl
         if len(x) != len(variables):
             raise ValueError(f"design {label!r} has {len(x)} values for {len(variables)} variables")
     n = len(variables)
-    fig = new_figure(8.0, 0.26 * n + 1.4)
+    fig = new_figure(8.0, max(3.0, 0.26 * n + 1.4))
     ax, table = fig.subplots(1, 2, sharey=True, gridspec_kw={"width_ratios": (3.0, 0.5 + 0.55 * (len(designs) + 1)),
                                                                 "wspace": 0.0})
     rows = np.arange(n)[::-1]
@@ -81,6 +81,6 @@ def _value_columns(table, variables, rows, columns) -> None:
 def format_value(value: float) -> str:
     """Four significant figures, without exponents for the usual magnitudes (32,500 not 3.25e+04)."""
     value = float(value)
-    if abs(value) >= 1e4 and abs(value) < 1e9:
+    if 1e3 <= abs(value) < 1e9:
         return f"{value:,.0f}"
     return f"{value:.4g}"

@@ -59,23 +59,47 @@ def load_study(store, name: str | None) -> StudyData:
     return StudyData(name=name, record=record, frame=store.evaluations_frame(name))
 
 
-def choose_design(study: StudyData, which: str) -> str:
-    """The key of ``which``: ``knee`` (see :mod:`pcopt.plots.pareto`) or a key / unique key prefix."""
+@dataclass(frozen=True, kw_only=True)
+class Choice:
+    """A design picked from a study, and the rule that picked it (for legends and notes)."""
+
+    key: str
+    rule: str
+
+    @property
+    def label(self) -> str:
+        """``knee (1a2b3c4d)``, ``best (...)`` or ``design (...)``."""
+        kind = {"knee of the feasible front": "knee", "best feasible design": "best"}.get(self.rule, "design")
+        return f"{kind} ({self.key[:8]})"
+
+
+def choose_design(study: StudyData, which: str) -> Choice:
+    """The design ``which`` names: a key / unique key prefix, or ``knee``.
+
+    ``knee``: the knee of the feasible front (rule in :mod:`pcopt.plots.pareto`); with a single
+    objective, the best feasible design; with no feasible design yet, the successful design of
+    least total constraint violation (sum of the positive g, each in its constraint's unit).
+    """
     from .pareto import knee_key, pareto_front
 
+    frame = study.frame
     if which == KNEE:
-        if len(study.objectives) == 1:  # single objective: the best feasible design is the natural pick
-            front = pareto_front(study.frame, study.objectives)
-            if not len(front):
-                raise InputError(field="--design", reason=f"study {study.name!r} has no feasible design yet")
-            return str(front["key"].iloc[0])
-        if not len(pareto_front(study.frame, study.objectives)):
-            raise InputError(field="--design", reason=f"study {study.name!r} has no feasible design yet")
-        return knee_key(study.frame, study.objectives)
-    keys = study.frame["key"].astype(str)
+        if pareto_front(frame, study.objectives).empty:
+            ok = frame[frame["status"].astype(str) == "ok"] if len(frame) else frame
+            if ok.empty:
+                raise InputError(field="--design", reason=f"study {study.name!r} has no successful evaluation yet")
+            violation = ok[list(study.record.constraints)].clip(lower=0.0).sum(axis=1) if study.record.constraints \
+                else pd.Series(0.0, index=ok.index)
+            best = ok.loc[violation.idxmin()]
+            return Choice(key=str(best["key"]), rule=f"no feasible design yet: least constraint violation "
+                                                     f"({float(violation.min()):.3g})")
+        if len(study.objectives) == 1:
+            return Choice(key=str(pareto_front(frame, study.objectives)["key"].iloc[0]), rule="best feasible design")
+        return Choice(key=knee_key(frame, study.objectives), rule="knee of the feasible front")
+    keys = frame["key"].astype(str)
     matches = keys[keys.str.startswith(which)] if which else keys.iloc[0:0]
     if len(matches) == 1:
-        return str(matches.iloc[0])
+        return Choice(key=str(matches.iloc[0]), rule="given key")
     reason = (f"no evaluation of study {study.name!r} has a key starting with {which!r}" if not len(matches)
               else f"{len(matches)} keys start with {which!r}; give more characters")
     raise InputError(field="--design", reason=reason + " (or use 'knee')")
@@ -185,8 +209,21 @@ def study_speeds(problem: Problem) -> tuple[float, ...]:
 
 def simulate_design(problem: Problem, x, speed_kmh: float):
     """The :class:`pcopt.results.SimulationResult` of design ``x`` at ``speed_kmh`` through the
-    problem's public API (the same models the study evaluated)."""
-    simulate = getattr(problem, "simulate", None)
-    if simulate is None:
-        raise PcoptError(f"problem {problem.name!r} cannot re-simulate a design (it has no simulate(x, speed_kmh))")
-    return simulate(tuple(float(v) for v in x), float(speed_kmh))
+    problem's public API: ``problem.simulate(x, speed_kmh)`` if it has one, else the simulator
+    run on ``problem.models(x, speed_kmh)`` (the models the study evaluated)."""
+    x = tuple(float(v) for v in x)
+    if callable(getattr(problem, "simulate", None)):
+        return problem.simulate(x, float(speed_kmh))
+    if not callable(getattr(problem, "models", None)):
+        raise PcoptError(f"problem {problem.name!r} cannot re-simulate a design "
+                         "(it has neither simulate(x, speed_kmh) nor models(x, speed_kmh))")
+    from ..simulator import simulate
+
+    return simulate(*problem.models(x, float(speed_kmh)))
+
+
+def mean_force_window_name(problem: Problem) -> str | None:
+    """Name of the problem's EN 50367 mean-force window preset, if it has one."""
+    window = getattr(problem, "window", None)
+    name = getattr(window, "name", None)
+    return name if isinstance(name, str) else None

@@ -84,21 +84,22 @@ straight line joining the two extreme points, on the side of the utopia point (t
 For a straight or concave front (or fewer than three points) it is the point closest to the
 utopia point. (`pcopt.plots.pareto.knee_index`.)"""),
     ("code", """\
-knee = sources.choose_design(study, "knee")
+choice = sources.choose_design(study, "knee")  # with no feasible design yet: the least violation
+knee, label = choice.key, choice.label
 knee_x = sources.design_x(study, knee)
 benchmark_x = sources.reference_x(study)
 knee_row = sources.design_row(study, knee)
 rows = []
 for name in objectives:
     bench, chosen = float(benchmark_row[name]), float(knee_row[name])
-    rows.append({"quantity": f"{name} (N)", "benchmark": bench, "knee": chosen,
+    rows.append({"quantity": f"{name} (N)", "benchmark": bench, label: chosen,
                  "reduction (%)": 100.0 * (bench - chosen) / bench if bench else np.nan})
 comparison = pd.DataFrame(rows).set_index("quantity")
-print(f"knee: key {knee[:12]}")
+print(f"chosen: {choice.rule}, key {knee}")
 comparison.round(2)"""),
     ("code", """\
-show(plot_design(study.variables, {f"knee ({knee[:8]})": knee_x, "benchmark": benchmark_x},
-                 title="knee design against the benchmark, normalised to the bounds"))"""),
+show(plot_design(study.variables, {label: knee_x, "benchmark": benchmark_x},
+                 title="chosen design against the benchmark, normalised to the bounds"))"""),
     ("md", """\
 ## Contact force along the line
 
@@ -106,7 +107,7 @@ Both designs re-simulated through the problem (same models as the study) at its 
 filtered contact force against pantograph position, supports dotted, analysis section shaded."""),
     ("code", """\
 speed = sources.study_speeds(problem)[0]
-runs = {f"knee ({knee[:8]})": sources.simulate_design(problem, knee_x, speed),
+runs = {label: sources.simulate_design(problem, knee_x, speed),
         "benchmark": sources.simulate_design(problem, benchmark_x, speed)}
 show(plot_force_comparison(runs, title=f"contact force at {speed:g} km/h"))
 pd.DataFrame({label: run.pantographs[0].stats.as_dict() for label, run in runs.items()}).round(2)"""),
@@ -116,11 +117,10 @@ pd.DataFrame({label: run.pantographs[0].stats.as_dict() for label, run in runs.i
 Mean contact force and σ of both designs at every sweep speed (first pantograph). A design that
 cannot run at a speed (e.g. unphysical there) leaves a gap and its reason in the table."""),
     ("code", """\
-designs = {f"knee ({knee[:8]})": knee_x, "benchmark": benchmark_x}
+designs = {label: knee_x, "benchmark": benchmark_x}
 sweep = sweep_frame(lambda x, v: sources.simulate_design(problem, x, v), designs, SWEEP_KMH)
-window = problem.settings.get("constraints")
-show(plot_speed_sweep(sweep, window=window if isinstance(window, str) else None,
-                      title="knee and benchmark against speed"))
+show(plot_speed_sweep(sweep, window=sources.mean_force_window_name(problem),
+                      title="chosen design and benchmark against speed"))
 sweep.pivot(index="speed_kmh", columns="design", values=["mean", "std"]).round(2)"""),
     ("code", """\
 store.close()"""),
@@ -128,7 +128,8 @@ store.close()"""),
 
 
 def build() -> nbformat.NotebookNode:
-    cells = [new_markdown_cell(text) if kind == "md" else new_code_cell(text) for kind, text in CELLS]
+    cells = [new_markdown_cell(text, id=f"cell-{i}") if kind == "md" else new_code_cell(text, id=f"cell-{i}")
+             for i, (kind, text) in enumerate(CELLS)]  # fixed ids: regenerating changes nothing
     notebook = new_notebook(cells=cells)
     notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     notebook.metadata["language_info"] = {"name": "python"}
