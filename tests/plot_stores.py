@@ -2,8 +2,8 @@
 
 Each store is made once per test session by the real ``pcopt study`` command and cached here,
 so test modules importing these fixtures share it. ``analytic_store``: two BNH studies and a
-ZDT1 study (NSGA-II, a few hundred milliseconds). ``real_store``: a quick study of the
-22-parameter problem on the real simulator (a handful of evaluations at 160 km/h).
+ZDT1 study (NSGA-II, a few hundred milliseconds). ``real_store``: the shipped quick study
+(``pcopt study quick``) of the 22-parameter problem on the real simulator, on a smaller budget.
 """
 from __future__ import annotations
 
@@ -13,7 +13,6 @@ import pytest
 
 from pcopt.cli import main
 
-REPO = Path(__file__).resolve().parents[1]
 _made: dict[str, Path] = {}
 
 ANALYTIC = """
@@ -31,21 +30,9 @@ pop_size = 12
 n_gen = 4
 """
 
-REAL = """
-[study]
-name = "cp22_quick"
-store = "{store}"
-
-[problem]
-name = "catenary_pantograph22"
-speeds_kmh = [160.0]
-
-[driver]
-name = "nsga2"
-seed = 3
-pop_size = 4
-n_gen = 2
-"""
+# the shipped quick study (studies/quick.toml: the real problem near the benchmark, 160 km/h),
+# with a smaller budget so the session stays short
+QUICK_OVERRIDES = ("driver.pop_size=6", "driver.n_gen=2")
 
 
 def _study(folder: Path, text: str, name: str) -> None:
@@ -68,8 +55,8 @@ def analytic_store(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def real_store(tmp_path_factory) -> Path:
     if "real" not in _made:
-        folder = tmp_path_factory.mktemp("real_store")
-        store = folder / "quick.sqlite"
-        _study(folder, REAL.format(store=store), "cp22_quick")
+        store = tmp_path_factory.mktemp("real_store") / "quick.sqlite"
+        overrides = [arg for item in QUICK_OVERRIDES for arg in ("--set", item)]
+        assert main(["study", "quick", "--store", str(store), *overrides, "--quiet"]) == 0
         _made["real"] = store
     return _made["real"]

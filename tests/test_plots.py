@@ -102,7 +102,13 @@ def test_pareto_history_design_figures_from_synthetic_data(tmp_path):
     from pcopt.problem import Variable
 
     frame = synthetic_evaluations()
-    pareto.plot_pareto(frame, ["F_d", "sigma"], tmp_path / "pareto.png", reference={"F_d": 12.0, "sigma": 30.0})
+    fig = pareto.plot_pareto(frame, ["F_d", "sigma"], tmp_path / "pareto.png", reference={"F_d": 12.0, "sigma": 30.0})
+    legend = " ".join(t.get_text() for t in fig.legends[0].get_texts())
+    n_failed = int((frame["status"] == "failed").sum())
+    knee = pareto.knee_key(frame, ["F_d", "sigma"])
+    assert n_failed and f"failed ({n_failed}" in legend and "benchmark (F$_d$ = 12 N, σ = 30 N)" in legend
+    assert f"knee, key {knee[:8]}" in legend
+    assert fig.axes[0].get_xlabel() == "F$_d$ (N)" and fig.axes[0].get_ylabel() == "σ (N)"
     traces = [history.StudyTrace.from_frame("a", frame, ["F_d", "sigma"], unit="N"),
               history.StudyTrace.from_frame("b", synthetic_evaluations(seed=1), ["F_d", "sigma"], unit="N")]
     fig = history.plot_history(traces + [history.StudyTrace.from_frame("c", frame, ["F_d"], problem="other")],

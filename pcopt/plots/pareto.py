@@ -86,8 +86,8 @@ def plot_pareto(frame: pd.DataFrame, objectives: Sequence[str], path: str | Path
 
     ``frame``: one row per evaluation with ``key``, ``status`` ("ok" / "failed"), ``feasible``
     and the objective columns. Feasible, infeasible and failed evaluations are drawn
-    differently (failed ones, which have no finite objectives, are counted in the legend and
-    drawn on the upper edge). ``reference`` maps objective names to the benchmark's values;
+    differently (failed ones have no finite objectives: they are counted in the legend).
+    ``reference`` maps objective names to the benchmark's values;
     ``highlight`` is the key of the design to mark (default: the knee). Returns the figure,
     saved to ``path`` if given.
     """
@@ -163,4 +163,4 @@ def _set_limits(ax, core: pd.DataFrame, everything: pd.DataFrame, reference, nam
 
 
 def _value(value: float, unit: str) -> str:
-    return f"{value:.3g} {unit}" if unit else f"{value:.3g}"
+    return f"{value:.4g} {unit}" if unit else f"{value:.4g}"

@@ -22,9 +22,9 @@ histories and sweeps both over 100-180 km/h.
 
 Settings come from environment variables:
 
-- `PCOPT_STORE`: the store file. **Default `results/quick.sqlite`**, the store that
-  `pcopt study studies/quick.toml` writes (relative to the folder Jupyter runs in, usually the
-  repository root).
+- `PCOPT_STORE`: the store file. **Default `quick.sqlite`**, the store that `pcopt study quick`
+  (the shipped `studies/quick.toml`) writes in the folder it is run from; a relative path is
+  read from the folder Jupyter runs the notebook in.
 - `PCOPT_STUDY`: the study to show (default: the store's only study, else its first one).
 - `PCOPT_SWEEP_KMH`: comma-separated sweep speeds in km/h (default `100,120,140,160,180`).
 
@@ -32,7 +32,7 @@ Every figure is drawn headless (Agg) and shown as a PNG."""),
     ("code", """\
 import os
 
-STORE = os.environ.get("PCOPT_STORE", "results/quick.sqlite")
+STORE = os.environ.get("PCOPT_STORE", "quick.sqlite")
 STUDY = os.environ.get("PCOPT_STUDY") or None
 SWEEP_KMH = [float(v) for v in os.environ.get("PCOPT_SWEEP_KMH", "100,120,140,160,180").split(",")]
 print(f"store {STORE}, study {STUDY or '(the first)'}, sweep at {SWEEP_KMH} km/h")"""),
