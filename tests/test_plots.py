@@ -121,6 +121,31 @@ def test_pareto_history_design_figures_from_synthetic_data(tmp_path):
         assert_png(tmp_path / f"{name}.png")
 
 
+def test_speed_sweep_leaves_a_gap_for_a_failed_speed(tmp_path):
+    from types import SimpleNamespace
+
+    from pcopt.errors import SimulationError
+    from pcopt.plots.sweep import plot_speed_sweep, sweep_frame
+    from pcopt.results import ContactForceStats
+
+    def simulate(x, speed):
+        if x[0] > 1.0 and speed > 150.0:
+            raise SimulationError("diverged", time=1.0)
+        mean, std = 70.0 + 0.001 * speed ** 2, x[0] * speed / 10.0
+        stats = ContactForceStats(mean=mean, std=std, stat_max=mean + 3 * std, stat_min=mean - 3 * std,
+                                  max=mean + 2 * std, min=mean - 2 * std, contact_loss_pct=0.0)
+        return SimpleNamespace(pantographs=(SimpleNamespace(stats=stats),), max_uplift=0.05)
+
+    frame = sweep_frame(simulate, {"design": (0.5,), "benchmark": (2.0,)}, [100.0, 140.0, 180.0])
+    assert len(frame) == 6 and frame["mean"].isna().sum() == 1
+    failed = frame[frame["mean"].isna()].iloc[0]
+    assert failed["design"] == "benchmark" and failed["speed_kmh"] == 180.0 and "diverged" in failed["error"]
+    assert frame.loc[frame["design"] == "design", "std"].tolist() == pytest.approx([5.0, 7.0, 9.0])
+    assert frame["max_uplift_mm"].dropna().tolist() == pytest.approx([50.0] * 5)
+    plot_speed_sweep(frame, tmp_path / "sweep.png")
+    assert_png(tmp_path / "sweep.png")
+
+
 def test_an_unknown_image_format_is_an_input_error(tmp_path):
     from pcopt.errors import InputError
 

@@ -71,7 +71,7 @@ def run_pareto(args: argparse.Namespace) -> int:
     from ..plots.pareto import plot_pareto
 
     path = _output(args)
-    with sources.open_readonly(args.store) as store:
+    with sources.open_existing(args.store) as store:
         study = sources.load_study(store, args.study)
         if len(study.objectives) != 2:
             raise InputError(field="--study", reason=f"study {study.name!r} has {len(study.objectives)} objectives; "
@@ -91,7 +91,7 @@ def run_design(args: argparse.Namespace) -> int:
     from ..plots.design import plot_design
 
     path = _output(args)
-    with sources.open_readonly(args.store) as store:
+    with sources.open_existing(args.store) as store:
         study = sources.load_study(store, args.study)
         choice = _choose(sources, study, args.design)
         key = choice.key
@@ -108,7 +108,7 @@ def run_history(args: argparse.Namespace) -> int:
     from ..plots.history import StudyTrace, plot_history
 
     path = _output(args)
-    with sources.open_readonly(args.store) as store:
+    with sources.open_existing(args.store) as store:
         names = args.studies or sources.study_names(store)
         if not names:
             raise InputError(field="STORE", reason=f"{args.store!r} holds no study")
@@ -126,7 +126,7 @@ def run_force(args: argparse.Namespace) -> int:
     from ..plots.force import plot_force_comparison
 
     path = _output(args)
-    with sources.open_readonly(args.store) as store:
+    with sources.open_existing(args.store) as store:
         study = sources.load_study(store, args.study)
         choice = _choose(sources, study, args.design)
         x = sources.design_x(study, choice.key)

@@ -32,7 +32,7 @@ class StudyData:
         return tuple(self.record.variables)
 
 
-def open_readonly(path: str | os.PathLike):
+def open_existing(path: str | os.PathLike):
     """The existing store at ``path`` (an error naming the path if there is none)."""
     from ..store import open_store
 

@@ -58,8 +58,10 @@ def plot_speed_sweep(frame: pd.DataFrame, path: str | Path | None = None, *, win
         std_ax.plot(group["speed_kmh"], group["std"], "-o", color=colour, markersize=4, label=str(label))
         failed = group[group["mean"].isna()]
         if len(failed):
-            std_ax.plot(failed["speed_kmh"], np.zeros(len(failed)), "x", color=colour,
-                        label=f"{label}: failed ({len(failed)})")
+            for ax in (mean_ax, std_ax):  # a cross on the lower edge at each speed that failed
+                ax.plot(failed["speed_kmh"], np.full(len(failed), 0.03), "x", color=colour, markersize=7,
+                        transform=ax.get_xaxis_transform(), clip_on=False,
+                        label=f"{label}: failed at {len(failed)} speed(s)")
     mean_ax.set_ylabel("mean contact force F$_m$ (N)")
     std_ax.set_ylabel("standard deviation σ (N)")
     for ax in (mean_ax, std_ax):

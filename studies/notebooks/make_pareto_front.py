@@ -51,7 +51,7 @@ from pcopt.plots.sweep import plot_speed_sweep, sweep_frame
 def show(fig):
     display(Image(data=png_bytes(fig)))
 
-store = sources.open_readonly(STORE)
+store = sources.open_existing(STORE)
 names = sources.study_names(store)
 study = sources.load_study(store, STUDY or names[0])
 problem = sources.make_study_problem(study)
