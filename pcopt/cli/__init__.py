@@ -11,7 +11,7 @@ import sys
 
 from ..errors import PcoptError
 
-COMMAND_MODULES = ("simulate", "study", "plot")
+COMMAND_MODULES = ("simulate", "static", "study", "plot")
 
 
 def build_parser() -> argparse.ArgumentParser:

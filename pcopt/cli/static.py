@@ -1,0 +1,56 @@
+"""``pcopt static``: the non-linear static shape of a catenary (no pantograph): contact-wire
+heights at the droppers, dropper lengths and tensions, steady-arm loads."""
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from ..model import builtin_catenary
+from ..model.builtins import CATENARIES
+from ..model.toml_io import ModelFile, load
+
+
+def add_parsers(subparsers) -> None:
+    p = subparsers.add_parser("static", help="static shape: contact-wire heights at the droppers, dropper tensions",
+                              description="Solve the non-linear static equilibrium of a catenary (tension-only "
+                                          "droppers) and report one span: contact-wire heights (mm) and dropper "
+                                          "lengths (m) and tensions (N).")
+    p.add_argument("model", nargs="?", metavar="MODEL.toml", help="model file with a [catenary] section")
+    p.add_argument("--catenary", metavar="NAME", choices=sorted(CATENARIES),
+                   help=f"built-in catenary ({', '.join(sorted(CATENARIES))}); default en50318-2002")
+    p.add_argument("--span", type=int, metavar="N", help="span to report (1-based; default the central one)")
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object (all spans)")
+    p.set_defaults(func=run_static)
+
+
+def run_static(args: argparse.Namespace) -> int:
+    from ..errors import InputError
+    from ..simulator import static_shape
+
+    model = load(args.model) if args.model else ModelFile(source="<command line>")
+    if model.catenary is not None and args.catenary is not None:
+        raise InputError(field="--catenary", reason=f"{model.source} already describes the catenary; give one or the other")
+    catenary = model.catenary or builtin_catenary(args.catenary or "en50318-2002")
+    span = args.span if args.span is not None else catenary.n_spans // 2 + 1
+    if not 1 <= span <= catenary.n_spans:
+        raise InputError(field="--span", reason=f"must be in [1, {catenary.n_spans}] (got {span})")
+    shape = static_shape(catenary)
+    if args.json:
+        print(json.dumps({"catenary": catenary.name, "dropper_x": shape.dropper_x.tolist(),
+                          "contact_height_mm": (1e3 * shape.contact_height_at_droppers).tolist(),
+                          "dropper_length_m": shape.dropper_lengths.tolist(),
+                          "dropper_tension_n": shape.dropper_tensions.tolist(), "n_slack": shape.n_slack,
+                          "support_x": shape.support_x.tolist(), "steady_arm_force_n": shape.steady_arm_force.tolist()}))
+        return 0
+    n = len(catenary.dropper_positions)
+    rows = slice((span - 1) * n, span * n)
+    print(f"catenary {catenary.name!r}, span {span} of {catenary.n_spans}: static shape without pantograph")
+    print(f"{'dropper':>8}{'x (m)':>10}{'height (mm)':>13}{'length (m)':>12}{'tension (N)':>13}")
+    for i, (x, z, L, t) in enumerate(zip(shape.dropper_x[rows], shape.contact_height_at_droppers[rows],
+                                         shape.dropper_lengths[rows], shape.dropper_tensions[rows])):
+        print(f"{i + 1:>8}{x:10.2f}{1e3 * z:13.1f}{L:12.3f}{t:13.1f}" + ("  slack" if t <= 0 else ""))
+    print(f"slack droppers at rest: {shape.n_slack} of {len(shape.dropper_x)};  steady-arm load "
+          f"{np.median(shape.steady_arm_force):.1f} N (median)")
+    return 0
