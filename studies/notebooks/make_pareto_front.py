@@ -75,7 +75,8 @@ show(plot_pareto(study.frame, objectives, unit="N", reference=benchmark,
                  title=f"study {study.name}: {len(study.frame)} evaluations"))"""),
     ("code", """\
 front = store.pareto_frame(study.name)
-front[["key", *objectives, *variables]].round(4)"""),
+print(f"{len(front)} designs on the front (keys shortened to 12 characters; any unique prefix works)")
+front[["key", *objectives, *variables]].assign(key=front["key"].str[:12]).round(4)"""),
     ("md", """\
 ## A representative design: the knee
 
