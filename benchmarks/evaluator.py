@@ -9,7 +9,9 @@
    all of them; target < 2 ms. Ratio: one simulation of the benchmark design measured here.
 2. Throughput: ``--designs`` distinct designs simulated with 1 job (in-process) and with 2
    loky jobs (warm workers, JIT compiled beforehand); evaluations per second, medians over the
-   repeats, and the ratio; target >= 1.7x on 2 cores. The machine load is printed with them.
+   repeats, and the ratio; target >= 1.7x on 2 cores. Also the best-of ratio, and the busy fraction
+   (simulation time / (jobs x elapsed)) that separates evaluator overhead from other processes
+   taking the cores; the machine load is printed with them.
 """
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ import numpy as np
 
 from pcopt.evaluator import Evaluator, problem_id
 from pcopt.problem import Evaluation, make_problem
-from pcopt.store import Link, MemoryStore, SQLiteStore, StudyRecord
+from pcopt.store import MemoryStore, SQLiteStore, StudyRecord
 
 SETTINGS = {"speeds_kmh": [160]}
 NEAR = 0.03  # designs within +-3 % of each variable's range around the benchmark
@@ -64,19 +66,46 @@ def cached_overhead(problem, n: int, repeats: int, sample: Evaluation) -> tuple[
     return statistics.median(per_batch[40]), statistics.median(per_batch[n])
 
 
-def throughput(problem, n: int, repeats: int) -> tuple[float, float]:
-    """Median evaluations per second with 1 and with 2 jobs."""
-    rates = {1: [], 2: []}
+def _spin(n: int) -> float:
+    total = 0
+    for i in range(n):
+        total += i * i
+    return float(total)
+
+
+def free_cores_ratio(tasks: int = 4, n: int = 4_000_000) -> float:
+    """Speed-up of 2 loky processes over 1 on a pure-Python busy loop, now: the ceiling any
+    2-job run can reach on this machine at this moment (2.0 on two idle cores)."""
+    from joblib import Parallel, delayed
+
+    start = time.perf_counter()
+    for _ in range(tasks):
+        _spin(n)
+    serial = time.perf_counter() - start
+    start = time.perf_counter()
+    Parallel(n_jobs=2, backend="loky")(delayed(_spin)(n) for _ in range(tasks))
+    return serial / (time.perf_counter() - start)
+
+
+def throughput(problem, n: int, repeats: int) -> dict[int, list[tuple[float, float]]]:
+    """Per repeat and job count: (evaluations per second, busy fraction), where the busy fraction
+    = sum of the simulations' own wall times / (jobs x elapsed): 1 means the evaluator kept every
+    job simulating all the time, and a slower rate at a busy fraction near 1 means the simulations
+    themselves ran slower (cores taken by other processes), not evaluator overhead."""
+    runs: dict[int, list[tuple[float, float]]] = {1: [], 2: [], 0: []}  # 0: the free-cores baseline
     Evaluator(problem, MemoryStore(), jobs=2).evaluate_batch(designs(problem, 4, seed=99))  # warm workers + JIT
     for r in range(repeats):
+        runs[0].append((free_cores_ratio(), 1.0))
         X = designs(problem, n, seed=100 + r)
         for jobs in (1, 2):
             start = time.perf_counter()
             out = Evaluator(problem, MemoryStore(), jobs=jobs).evaluate_batch(X)
-            rates[jobs].append(len(out) / (time.perf_counter() - start))
-            print(f"  repeat {r}: {jobs} job(s) {rates[jobs][-1]:.3f} evaluations/s "
+            elapsed = time.perf_counter() - start
+            runs[jobs].append((len(out) / elapsed, sum(e.wall_s for e in out) / (jobs * elapsed)))
+            print(f"  repeat {r}: {jobs} job(s) {runs[jobs][-1][0]:.3f} evaluations/s, busy {runs[jobs][-1][1]:.2f}, "
+                  f"{sum(e.wall_s for e in out) / len(out):.2f} s per simulation "
                   f"({sum(e.status.value == 'failed' for e in out)} failed)", flush=True)
-    return statistics.median(rates[1]), statistics.median(rates[2])
+    return runs
 
 
 def main() -> None:
@@ -96,9 +125,20 @@ def main() -> None:
           f"{large:.3f} ms each in a batch of {args.cached} (target < 2 ms); "
           f"a simulation costs {sim_ms / small:.0f}x a cached batch-of-40 evaluation")
     print(f"throughput, {args.designs} designs per batch, load average before: {os.getloadavg()[0]:.2f}")
-    one, two = throughput(problem, args.designs, args.repeats)
+    runs = throughput(problem, args.designs, args.repeats)
+    one, two = (statistics.median(r for r, _ in runs[j]) for j in (1, 2))
+    best_one, best_two = (max(r for r, _ in runs[j]) for j in (1, 2))
+    busy_one, busy_two = (statistics.median(b for _, b in runs[j]) for j in (1, 2))
+    ratios = [b[0] / a[0] for a, b in zip(runs[1], runs[2])]
+    ceiling = [c for c, _ in runs[0]]
     print(f"evaluations/s, median of {args.repeats}: 1 job {one:.3f}, 2 jobs {two:.3f}; ratio {two / one:.2f}x "
-          f"(target >= 1.7x); load average after: {os.getloadavg()[0]:.2f}")
+          f"(target >= 1.7x); best of {args.repeats}: {best_one:.3f} and {best_two:.3f}, ratio {best_two / best_one:.2f}x; "
+          f"per-repeat ratios {', '.join(f'{q:.2f}' for q in ratios)}")
+    print(f"baseline in the same run: 2 loky processes of a busy loop ran {statistics.median(ceiling):.2f}x faster "
+          f"than 1 (median; per repeat {', '.join(f'{c:.2f}' for c in ceiling)}; 2.0 on two free cores), so the "
+          f"evaluator reached {statistics.median(q / c for q, c in zip(ratios, ceiling)):.2f} of what the free cores allowed")
+    print(f"busy fraction, median: 1 job {busy_one:.2f}, 2 jobs {busy_two:.2f}; load average after: "
+          f"{os.getloadavg()[0]:.2f} (other processes on the 2 cores slow the simulations, not the evaluator)")
 
 
 if __name__ == "__main__":
