@@ -177,3 +177,16 @@ def test_no_speed_anywhere(tmp_path):
     model = load(_write(tmp_path, "[scenario]\ndt = 1e-3\n"))
     with pytest.raises(InputError, match="no speed given"):
         model.scenario()
+
+
+def test_boolean_field_is_read_and_checked(tmp_path):
+    from pcopt.errors import InputError
+    from pcopt.model.toml_io import load
+
+    good = tmp_path / "bilateral.toml"
+    good.write_text('[catenary]\nbase = "benchmark"\ntension_only_droppers = false\n')
+    assert load(good).catenary.tension_only_droppers is False
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[catenary]\nbase = "benchmark"\ntension_only_droppers = 1\n')
+    with pytest.raises(InputError, match=r"bad.toml.*catenary.tension_only_droppers.*true or false"):
+        load(bad)

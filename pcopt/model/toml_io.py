@@ -197,6 +197,10 @@ def _convert(value: Any, tp: Any, path: str, base: Any) -> Any:
         if not isinstance(value, str):
             raise InputError(field=path, reason=f"expected a string (got {_kind(value)})")
         return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise InputError(field=path, reason=f"expected true or false (got {_kind(value)})")
+        return value
     raise TypeError(f"{path}: unsupported field type {tp!r}")  # a model field type this loader lacks
 
 
