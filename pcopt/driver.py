@@ -78,6 +78,11 @@ class Driver(ABC):
         """True once the budget is spent or the algorithm has finished."""
         return self.n_told >= self.max_evaluations or self._finished()
 
+    @property
+    def planned_evaluations(self) -> int | None:
+        """Designs the driver's own settings plan to ask for (progress totals), or None when open-ended."""
+        return None
+
     def ask(self) -> np.ndarray:
         """The next batch of designs, shape (n, n_var), never more than the remaining budget."""
         remaining = self.max_evaluations - self.n_told

@@ -40,7 +40,8 @@ class Variable:
         """``value`` clipped to the bounds and rounded to the resolution grid anchored at ``lower``."""
         clipped = min(max(float(value), self.lower), self.upper)
         steps = round((clipped - self.lower) / self.resolution)
-        return float(min(self.lower + steps * self.resolution, self.upper))
+        digits = max(0, -math.floor(math.log10(self.resolution))) + 3  # drop float noise, keep the grid
+        return float(min(round(self.lower + steps * self.resolution, digits), self.upper))
 
 
 @dataclass(frozen=True, kw_only=True)
