@@ -46,9 +46,9 @@ class UnitCube:
         return candidate
 
 
-def scalariser(problem: Problem, *, objective: str, weights: Sequence[float]) -> Callable[[Evaluation], float]:
-    """The scalar cost of an evaluation: one named objective, a weighted sum of all of them,
-    or the only objective of a single-objective problem. Failed evaluations cost +inf."""
+def scalariser(problem: Problem, *, objective: str, weights: Sequence[float]) -> Callable[[np.ndarray], np.ndarray]:
+    """The scalar cost of objective vectors (rows): one named objective, a weighted sum of all
+    of them, or the only objective of a single-objective problem."""
     names = [o.name for o in problem.objectives]
     if objective and weights:
         raise InputError(field="driver.weights", reason="give either driver.objective or driver.weights, not both")
@@ -60,7 +60,7 @@ def scalariser(problem: Problem, *, objective: str, weights: Sequence[float]) ->
         if sum(weights) <= 0:
             raise InputError(field="driver.weights", reason="at least one weight must be > 0")
         w = np.asarray(weights, dtype=float)
-        return lambda e: float(np.dot(w, e.objectives)) if e.status is Status.OK else math.inf
+        return lambda f: np.atleast_2d(f) @ w
     if objective:
         if objective not in names:
             raise InputError(field="driver.objective", reason=f"unknown objective {objective!r}; the problem has {names}")
@@ -70,7 +70,14 @@ def scalariser(problem: Problem, *, objective: str, weights: Sequence[float]) ->
     else:
         raise InputError(field="driver.objective",
                          reason=f"this driver is single-objective: name one of {names} or give driver.weights")
-    return lambda e: float(e.objectives[index]) if e.status is Status.OK else math.inf
+    return lambda f: np.atleast_2d(f)[:, index]
+
+
+def cost_of(cost: Callable[[np.ndarray], np.ndarray], evaluation: Evaluation) -> float:
+    """The scalar cost of one evaluation; +inf when it failed."""
+    if evaluation.status is not Status.OK:
+        return math.inf
+    return float(cost(np.asarray(evaluation.objectives, dtype=float))[0])
 
 
 def violation(evaluation: Evaluation) -> float:

@@ -34,7 +34,7 @@ from scipy.stats import qmc
 
 from pcopt.driver import Driver, Option
 
-from ._common import UnitCube, rank_key, scalariser, violation
+from ._common import UnitCube, cost_of, rank_key, scalariser, violation
 
 
 class PSSADriver(Driver):
@@ -106,7 +106,7 @@ class PSSADriver(Driver):
     def _tell(self, designs, evaluations) -> None:
         proposals = self.pending if self.pending is not None else self.cube.to_u(designs)
         self.pending = None
-        costs = np.array([self.cost(e) for e in evaluations])
+        costs = np.array([cost_of(self.cost, e) for e in evaluations])
         viols = np.array([violation(e) for e in evaluations])
         self.seen.update(self.problem.snap(x) for x in designs)
         if not self.started:

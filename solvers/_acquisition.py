@@ -1,0 +1,96 @@
+"""Constrained expected improvement and its multistart L-BFGS-B maximisation (BO driver).
+
+The acquisition is log[EI(u) x prod_j P(g_j(u) <= 0)] for minimisation, EI from the
+objective GP and each probability from one constraint GP; with no feasible design yet it is
+the probability of feasibility alone. Logs keep the landscape informative where EI
+underflows (z << 0 uses the asymptotic form of log h(z), h(z) = z Phi(z) + phi(z)).
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.special import erfcx, log_ndtr
+
+_LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
+
+
+def log_h(z: np.ndarray) -> np.ndarray:
+    """log(z Phi(z) + phi(z)), accurate for very negative z."""
+    z = np.asarray(z, dtype=float)
+    out = np.empty_like(z)
+    big = z > -1.0
+    zb = z[big]
+    out[big] = np.log(zb * np.exp(log_ndtr(zb)) + np.exp(-0.5 * zb * zb - _LOG_SQRT_2PI))
+    zs = -z[~big]  # > 1
+    bracket = np.maximum(1.0 - zs * math.sqrt(math.pi / 2.0) * erfcx(zs / math.sqrt(2.0)), 1e-300)
+    out[~big] = -0.5 * zs * zs - _LOG_SQRT_2PI + np.log(bracket)
+    return out
+
+
+class ConstrainedEI:
+    """log EI x P(feasible) at unit-cube points; ``best`` is the incumbent (None: no feasible yet).
+    ``objective`` and ``constraints`` are models with ``predict(u) -> (mean, std)``."""
+
+    def __init__(self, objective, constraints: Sequence, best: float | None, xi: float = 0.0):
+        self.objective, self.constraints, self.best, self.xi = objective, list(constraints), best, xi
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        u = np.atleast_2d(u)
+        value = np.zeros(len(u))
+        for model in self.constraints:
+            mean, std = model.predict(u)
+            value += log_ndtr(-mean / std)
+        if self.best is not None:
+            mean, std = self.objective.predict(u)
+            value += np.log(std) + log_h((self.best - self.xi - mean) / std)
+        return value
+
+
+def _value_and_gradient(acquisition, u: np.ndarray, step: float = 1e-6) -> tuple[float, np.ndarray]:
+    """-acquisition and its forward-difference gradient, all points in one GP call."""
+    n = len(u)
+    direction = np.where(u + step <= 1.0, step, -step)
+    points = np.vstack([u, u + np.diag(direction)])
+    values = -acquisition(points)
+    return float(values[0]), (values[1:] - values[0]) / direction
+
+
+def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.ndarray,
+             n_candidates: int, n_starts: int, max_iter: int = 60) -> list[tuple[float, np.ndarray]]:
+    """Local optima of ``acquisition`` over [0, 1]^n_var, best first, as (log value, u).
+
+    Starts: the best of ``n_candidates`` uniform points, plus each of ``anchors`` (e.g. the
+    best designs so far) nudged by a small random step.
+    """
+    candidates = rng.uniform(size=(n_candidates, n_var))
+    values = acquisition(candidates)
+    order = np.argsort(-values)[: max(n_starts - len(anchors), 1)]
+    nudged = np.clip(anchors + rng.normal(0.0, 1e-3, size=anchors.shape), 0.0, 1.0) if len(anchors) else anchors
+    starts = np.vstack([candidates[order], nudged]) if len(anchors) else candidates[order]
+    found = [(float(values[i]), candidates[i]) for i in order]
+    bounds = [(0.0, 1.0)] * n_var
+    for start in starts:
+        result = minimize(lambda u: _value_and_gradient(acquisition, u), start, jac=True, method="L-BFGS-B",
+                          bounds=bounds, options={"maxiter": max_iter})
+        if np.isfinite(result.fun):
+            found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
+    found.sort(key=lambda t: -t[0])
+    return found
+
+
+def predicted_ends(models: Sequence, u_data: np.ndarray, rng: np.random.Generator, n_candidates: int) -> np.ndarray:
+    """Row i: every model's mean where model i's mean is least (the predicted end of the
+    front in objective i), found by L-BFGS-B from the best of the data and random points."""
+    probe = np.vstack([u_data, rng.uniform(size=(n_candidates, u_data.shape[1]))])
+    bounds = [(0.0, 1.0)] * u_data.shape[1]
+    ends = []
+    for model in models:
+        start = probe[np.argmin(model.predict(probe)[0])]
+        result = minimize(lambda u: _value_and_gradient(lambda p: -model.predict(p)[0], u), start, jac=True,
+                          method="L-BFGS-B", bounds=bounds, options={"maxiter": 60})
+        best = np.clip(result.x, 0.0, 1.0)[None]
+        ends.append([float(m.predict(best)[0][0]) for m in models])
+    return np.array(ends)
