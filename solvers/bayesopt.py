@@ -53,6 +53,8 @@ class BayesOptDriver(Driver):
         Option(name="mc_samples", type=int, default=64, low=2, high=100_000, doc="normal samples for the scalarised moments"),
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
+        Option(name="include_reference", type=bool, default=False,
+               doc="the problem's reference (benchmark) design is the first of the initial design"),
         Option(name="objective", type=str, default="", doc="optimise this objective only"),
         Option(name="weights", type=list, default=[], doc="or: a weighted sum of the objectives"),
     )
@@ -68,6 +70,9 @@ class BayesOptDriver(Driver):
         self.cost = scalariser(p, objective=s["objective"], weights=s["weights"]) if single else None
         n_init = s["n_init"] or 2 * p.n_var + 2
         self.init = qmc.LatinHypercube(p.n_var, rng=np.random.default_rng(self.seed)).random(n_init)
+        reference = p.reference_design() if s["include_reference"] else None
+        if reference is not None:
+            self.init[0] = np.clip(self.cube.to_u(np.asarray(p.snap(reference))), 0.0, 1.0)
         d, m, c = p.n_var, len(p.objectives), len(p.constraints)
         self.U, self.F, self.G = np.empty((0, d)), np.empty((0, m)), np.empty((0, c))
         self.ok = np.empty(0, dtype=bool)
@@ -81,10 +86,17 @@ class BayesOptDriver(Driver):
         """Add stored evaluations of the same problem; the initial design shrinks by the successes."""
         usable = [e for e in evaluations if len(e.x) == self.problem.n_var]
         self._add(np.array([e.x for e in usable]).reshape(-1, self.problem.n_var), usable)
-        self.init = self.init[: max(0, len(self.init) - int(np.count_nonzero(self.ok)))]
+        fresh = np.array([self.cube.key(u) not in self.seen for u in self.init], dtype=bool)
+        self.init = self.init[fresh][: max(0, len(self.init) - int(np.count_nonzero(self.ok)))]
 
     def _finished(self) -> bool:
         return self.round >= self.settings["n_iterations"] and len(self.init) == 0 and self.pending is None
+
+    @property
+    def planned_evaluations(self) -> int:
+        """Told so far + the rest of the initial design + batch_size per remaining round."""
+        s = self.settings
+        return self.n_told + len(self.init) + max(0, s["n_iterations"] - self.round) * s["batch_size"]
 
     # -- ask / tell ---------------------------------------------------------------------
     def _ask(self, max_designs: int) -> np.ndarray:

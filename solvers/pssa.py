@@ -9,7 +9,8 @@ is a seeded Latin hypercube. Every step each particle proposes
 then *accepted* as the particle's position if better, or if worse with the Metropolis
 probability P = min(1, exp(-dC / (k_B T))). ``k_B`` turns cost differences into temperature
 units: it is the standard deviation of the first swarm's costs, so ``t0`` is relative to the
-spread of the problem's costs. Personal and global bests remember every evaluated proposal,
+spread of the problem's costs (``include_reference`` puts one particle of the first swarm
+on the problem's benchmark design). Personal and global bests remember every evaluated proposal,
 accepted or not. After ``steps_per_temperature`` steps T <- cooling T, and the particle in
 the worst position is removed from the swarm (never below ``min_particles``). The run ends
 after ``n_temperatures`` temperature levels (or at ``max_evaluations``).
@@ -50,6 +51,8 @@ class PSSADriver(Driver):
         Option(name="cooling", type=float, default=0.8, low=1e-6, high=0.999999, doc="T <- cooling T at each lowering"),
         Option(name="steps_per_temperature", type=int, default=2, low=1, high=10_000, doc="swarm steps per temperature"),
         Option(name="n_temperatures", type=int, default=30, low=1, high=10_000, doc="temperature levels before the end"),
+        Option(name="include_reference", type=bool, default=False,
+               doc="start one particle at the problem's reference (benchmark) design"),
         Option(name="objective", type=str, default="", doc="objective to minimise (multi-objective problems)"),
         Option(name="weights", type=list, default=[], doc="or: weights of a weighted sum of the objectives"),
     )
@@ -62,6 +65,9 @@ class PSSADriver(Driver):
         self.rng = np.random.default_rng(self.seed)
         n, d = s["n_particles"], self.problem.n_var
         start = qmc.LatinHypercube(d, rng=self.rng).random(n)
+        reference = self.problem.reference_design() if s["include_reference"] else None
+        if reference is not None:
+            start[0] = np.clip(self.cube.to_u(np.asarray(reference, dtype=float)), 0.0, 1.0)
         self.u = start  # (n, d) current positions; rows are the active particles
         self.v = self.rng.uniform(-s["v_max"], s["v_max"], size=(n, d))
         self.f = np.full(n, math.inf)  # current cost
@@ -77,6 +83,14 @@ class PSSADriver(Driver):
 
     def _finished(self) -> bool:
         return self.level >= self.settings["n_temperatures"]
+
+    @property
+    def planned_evaluations(self) -> int:
+        """steps_per_temperature x the swarm size summed over the temperature levels."""
+        s = self.settings
+        floor = min(s["min_particles"], s["n_particles"])
+        return s["steps_per_temperature"] * sum(max(s["n_particles"] - level, floor)
+                                                for level in range(s["n_temperatures"]))
 
     # -- ask / tell ---------------------------------------------------------------------
     def _ask(self, max_designs: int) -> np.ndarray:
