@@ -3,8 +3,9 @@
 Inputs are in the unit cube; outputs are standardised here (mean 0, standard deviation 1)
 before the regressor sees them. Kernel: constant x Matérn-5/2 with one length scale per
 input (ARD) + white noise. The hyperparameters maximise the log marginal likelihood by
-L-BFGS-B, started from the previous round's values (``theta``), so refits are cheap and
-deterministic given the same data. :meth:`FittedGP.predict` evaluates the fitted posterior
+L-BFGS-B from the same default start every round (a start carried over from the previous
+round can stay trapped, e.g. in an input wrongly judged irrelevant), so a fit is a function
+of the data alone. :meth:`FittedGP.predict` evaluates the fitted posterior
 directly from the regressor's factors (the same formulas as ``predict(return_std=True)``,
 without its per-call input checks, which dominate the cost of the acquisition search).
 """
@@ -13,8 +14,6 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Sequence
-
 import numpy as np
 from scipy.linalg import solve_triangular
 from scipy.optimize import minimize
@@ -29,13 +28,10 @@ AMPLITUDE_BOUNDS = (1e-3, 1e3)
 JITTER = 1e-8  # added to the kernel diagonal
 
 
-def kernel(n_var: int, theta: Sequence[float] | None = None) -> Kernel:
-    """The surrogate's kernel; ``theta`` (log hyperparameters) from an earlier fit, if any."""
-    base = (ConstantKernel(1.0, AMPLITUDE_BOUNDS) * Matern(np.full(n_var, 0.3), LENGTH_SCALE_BOUNDS, nu=2.5)
+def kernel(n_var: int) -> Kernel:
+    """The surrogate's kernel, at the hyperparameters' starting values."""
+    return (ConstantKernel(1.0, AMPLITUDE_BOUNDS) * Matern(np.full(n_var, 0.3), LENGTH_SCALE_BOUNDS, nu=2.5)
             + WhiteKernel(1e-4, NOISE_BOUNDS))
-    if theta is not None and len(theta) == len(base.theta):
-        base = base.clone_with_theta(np.clip(np.asarray(theta, dtype=float), base.bounds[:, 0], base.bounds[:, 1]))
-    return base
 
 
 def _lbfgs(max_iter: int):
@@ -55,10 +51,6 @@ class FittedGP:
     y_mean: float
     y_std: float
 
-    @property
-    def theta(self) -> list[float]:
-        return self.gp.kernel_.theta.tolist()
-
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation (output units) at ``u`` (m, n_var)."""
         k = self.gp.kernel_
@@ -77,10 +69,10 @@ def _standardise(y: np.ndarray) -> tuple[np.ndarray, float, float]:
     return (y - mean) / std, mean, std
 
 
-def fit(u: np.ndarray, y: np.ndarray, *, theta: Sequence[float] | None = None, max_iter: int = 200) -> FittedGP:
+def fit(u: np.ndarray, y: np.ndarray, *, max_iter: int = 200) -> FittedGP:
     """A GP of ``y`` at unit-cube inputs ``u`` with fitted hyperparameters."""
     z, mean, std = _standardise(np.asarray(y, dtype=float))
-    gp = GaussianProcessRegressor(kernel(u.shape[1], theta), alpha=JITTER, normalize_y=False,
+    gp = GaussianProcessRegressor(kernel(u.shape[1]), alpha=JITTER, normalize_y=False,
                                   optimizer=_lbfgs(max_iter), n_restarts_optimizer=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)

@@ -21,8 +21,8 @@
 - Never repeats: a proposal whose snapped design was already evaluated or proposed is
   replaced by the next local optimum, or jittered until new.
 - Determinism: round r draws from ``default_rng([seed, r])``; the state holds the data told
-  (unit-cube designs, objectives, constraints), the remaining initial design, the round
-  number and the last fitted hyperparameters, so a restore continues exactly.
+  (unit-cube designs, objectives, constraints), the remaining initial design and the round
+  number; every GP is refitted from the data, so a restore continues exactly.
 """
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ class BayesOptDriver(Driver):
         self.pending: np.ndarray | None = None
         self.pending_initial = False
         self.round = 0
-        self.theta: dict[str, list[float]] = {}
+        self.modelled: tuple[str, ...] = ()  # the quantities the last round modelled (objective, g<j>, failure)
         self.seen: set[tuple[float, ...]] = set()
 
     def warm_start(self, evaluations) -> None:
@@ -133,35 +133,33 @@ class BayesOptDriver(Driver):
         s, U, F = self.settings, self.U[self.ok], self.F[self.ok]
         feasible = np.all(self.G[self.ok] <= 0.0, axis=1)
 
-        def fit(name, u, y):
-            model = _surrogate.GPModel.fit(u, y, theta=self.theta.get(name), max_iter=s["gp_max_iter"])
-            self.theta[name] = model.theta
-            return model
+        def fit(u, y):
+            return _surrogate.GPModel.fit(u, y, max_iter=s["gp_max_iter"])
 
         models = {}
         if self.cost is not None:
             y = self.cost(F)
-            models["objective"] = fit("objective", U, y)
+            models["objective"] = fit(U, y)
         else:
             per_objective, ends = (), None
             if s["parego_model"] == "objectives":
-                per_objective = tuple(fit(f"f{i}", U, F[:, i]) for i in range(F.shape[1]))
+                per_objective = tuple(fit(U, F[:, i]) for i in range(F.shape[1]))
                 ends = _acquisition.predicted_ends(per_objective, U, rng, s["n_candidates"])
             ideal, scale = _parego.normalisation(F, feasible, ends)
             w = _parego.weights((F - ideal) / scale, feasible, rng, s["weight_rule"],
                                 None if ends is None else (ends - ideal) / scale)
             y = _parego.chebyshev((F - ideal) / scale, w, s["rho"])
             if s["parego_model"] == "scalar":
-                models["objective"] = fit("objective", U, y)
+                models["objective"] = fit(U, y)
             else:
                 models["objective"] = _surrogate.ChebyshevModel(
                     models=per_objective, weights=w, rho=s["rho"], ideal=ideal, scale=scale,
                     samples=rng.standard_normal((s["mc_samples"], F.shape[1])))
         for j in range(self.G.shape[1]):
             if np.any(self.G[self.ok, j] > 0.0):
-                models[f"g{j}"] = fit(f"g{j}", U, self.G[self.ok, j])
+                models[f"g{j}"] = fit(U, self.G[self.ok, j])
         if not self.ok.all():
-            models["failure"] = fit("failure", self.U, np.where(self.ok, -1.0, 1.0))
+            models["failure"] = fit(self.U, np.where(self.ok, -1.0, 1.0))
         return models, y
 
     def _propose(self, q: int) -> np.ndarray:
@@ -171,6 +169,7 @@ class BayesOptDriver(Driver):
         if np.count_nonzero(self.ok) < 2:  # nothing to model yet
             return np.array([self.cube.unseen(rng.uniform(size=self.problem.n_var), self.seen, rng) for _ in range(q)])
         models, y = self._fit(rng)
+        self.modelled = tuple(models)
         U, feasible = self.U[self.ok], np.all(self.G[self.ok] <= 0.0, axis=1)
         best = float(y[feasible].min()) if feasible.any() else None
         if feasible.any():
@@ -200,7 +199,7 @@ class BayesOptDriver(Driver):
     # -- state --------------------------------------------------------------------------
     def _state(self):
         return {"U": self.U.tolist(), "F": self.F.tolist(), "G": self.G.tolist(), "ok": self.ok.tolist(),
-                "init": self.init.tolist(), "round": self.round, "theta": dict(self.theta),
+                "init": self.init.tolist(), "round": self.round,
                 "pending": None if self.pending is None else self.pending.tolist(),
                 "pending_initial": self.pending_initial}
 
@@ -213,7 +212,6 @@ class BayesOptDriver(Driver):
         self.ok = np.array(state["ok"], dtype=bool)
         self.init = np.array(state["init"], dtype=float).reshape(-1, d)
         self.round = int(state["round"])
-        self.theta = {k: list(v) for k, v in state["theta"].items()}
         self.pending = None if state["pending"] is None else np.array(state["pending"], dtype=float).reshape(-1, d)
         self.pending_initial = bool(state["pending_initial"])
         self.seen = {p.snap(x) for x in self.cube.to_x(self.U)} if len(self.U) else set()
