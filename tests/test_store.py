@@ -239,8 +239,11 @@ HOLD_LOCK = textwrap.dedent("""
 
 def test_sqlite_lock_held_by_another_process_and_freed_by_sigkill(tmp_path):
     path = tmp_path / "s.sqlite"
+    import pcopt  # the pcopt under test, from outside the checkout so its folder shadows nothing
+
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(pcopt.__file__))))
     child = subprocess.Popen([sys.executable, "-c", HOLD_LOCK, str(path)], stdout=subprocess.PIPE, text=True,
-                             cwd=os.path.dirname(os.path.dirname(__file__)))
+                             cwd=tmp_path, env=env)
     try:
         assert child.stdout.readline().strip() == "locked"
         store = SQLiteStore(path)

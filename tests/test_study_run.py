@@ -16,7 +16,6 @@ from pcopt.store import SQLiteStore, StudyLockedError, open_store
 from pcopt.study import load_study, run_study
 
 HERE = Path(__file__).parent
-REPO = HERE.parent
 RUNNER = ("import sys, study_problems; study_problems.register(); from pcopt.cli import main; "
           "sys.exit(main(sys.argv[1:]))")
 
@@ -114,13 +113,15 @@ def test_changed_settings_under_the_same_name_are_refused(helpers, tmp_path):
 
 
 def subprocess_env(log: Path) -> dict[str, str]:
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE), str(REPO)]))
+    import pcopt  # the pcopt under test (installed, or the checkout in dev mode), not the checkout's folder
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE), str(Path(pcopt.__file__).resolve().parent.parent)]))
     env["PCOPT_TEST_SIM_LOG"] = str(log)
     return env
 
 
 def run_cli(args, log, **kw):
-    return subprocess.Popen([sys.executable, "-c", RUNNER, *args], env=subprocess_env(log), cwd=REPO,
+    return subprocess.Popen([sys.executable, "-c", RUNNER, *args], env=subprocess_env(log), cwd=log.parent,
                             start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
