@@ -152,8 +152,8 @@ def final_population(path: Path, name: str):
 def test_sigkill_mid_generation_then_resume_loses_nothing(helpers, tmp_path):
     """Kill a 2-job study with SIGKILL in its second generation; the resume re-simulates only what
     was in flight and ends with the same population and front as an uninterrupted run."""
-    reference = study_file(tmp_path, name="s", store="ref.sqlite", sleep_s=0.25, jobs=2, file="ref.toml")
-    killed = study_file(tmp_path, name="s", store="killed.sqlite", sleep_s=0.25, jobs=2, file="killed.toml")
+    reference = study_file(tmp_path, name="s", store="ref.sqlite", sleep_s=0.4, jobs=2, file="ref.toml")
+    killed = study_file(tmp_path, name="s", store="killed.sqlite", sleep_s=0.4, jobs=2, file="killed.toml")
     ref_proc = run_cli(["study", str(reference), "--quiet"], tmp_path / "ref.log")
     proc = run_cli(["study", str(killed), "--quiet"], tmp_path / "run1.log")
     try:
