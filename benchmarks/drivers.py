@@ -78,9 +78,11 @@ def driver_settings(name: str, budget: int, n_obj: int, *, real: bool = False) -
 # -- running one study ------------------------------------------------------------------------
 @dataclass
 class DriverClock:
-    """Seconds spent inside Driver.ask / Driver.tell (every driver inherits them)."""
+    """Seconds spent inside Driver.ask / Driver.tell (every driver inherits them): wall and
+    CPU time (the CPU time of this process, which other users of the cores do not inflate)."""
 
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
     @contextlib.contextmanager
     def timing(self):
@@ -88,11 +90,12 @@ class DriverClock:
 
         def timed(method):
             def wrapper(*args, **kwargs):
-                start = time.perf_counter()
+                start, cpu = time.perf_counter(), time.process_time()
                 try:
                     return method(*args, **kwargs)
                 finally:
                     self.seconds += time.perf_counter() - start
+                    self.cpu_seconds += time.process_time() - cpu
             return wrapper
 
         Driver.ask, Driver.tell = timed(originals[0]), timed(originals[1])
@@ -111,6 +114,7 @@ class Run:
     feasible: np.ndarray  # (n,)
     wall_s: float
     driver_s: float
+    driver_cpu_s: float
     simulated: int
     extra: dict = field(default_factory=dict)
 
@@ -160,7 +164,7 @@ def run_one(folder: str, problem: dict, driver: str, settings: dict, seed: int, 
     F = np.array([r.evaluation.objectives for r in rows], dtype=float)
     feasible = np.array([r.evaluation.feasible for r in rows], dtype=bool)
     return Run(problem=problem["name"], driver=driver, seed=seed, F=F, feasible=feasible, wall_s=wall,
-               driver_s=clock.seconds, simulated=result.summary.n_simulated)
+               driver_s=clock.seconds, driver_cpu_s=clock.cpu_seconds, simulated=result.summary.n_simulated)
 
 
 # -- quality measures ---------------------------------------------------------------------------
@@ -204,9 +208,10 @@ def analytic(args, folder: str) -> tuple[list[str], dict]:
             rows.append(f"| {pname} | {dname} | {budget} | {metric} {np.median(quality):.4g} "
                         f"[{min(quality):.4g}, {max(quality):.4g}] | {TARGETS.get((pname, dname), '')} | "
                         f"{np.median([r.wall_s for r in runs]):.2f} | "
-                        f"{1000 * np.median([r.driver_s / r.n for r in runs]):.1f} |")
-    header = ["| problem | driver | evaluations | median [min, max] over seeds | target | wall s | driver ms/eval |",
-              "|---|---|---|---|---|---|---|"]
+                        f"{1000 * np.median([r.driver_s / r.n for r in runs]):.1f} | "
+                        f"{1000 * np.median([r.driver_cpu_s / r.n for r in runs]):.1f} |")
+    header = ["| problem | driver | evaluations | median [min, max] over seeds | target | wall s | driver ms/eval "
+              "| driver CPU ms/eval |", "|---|---|---|---|---|---|---|---|"]
     return header + rows, curves
 
 
@@ -225,11 +230,11 @@ def real(args, folder: str) -> tuple[list[str], dict]:
         found_at = int(np.argmax(good & (r.F[:, 1] == best))) + 1 if good.any() else 0
         hv = hypervolume(r.F[r.feasible], REAL_REFERENCE)
         rows.append(f"| {dname} | {r.n} | {r.simulated} | {best:.3f} | {found_at} | {hv:.2f} | {r.wall_s:.0f} | "
-                    f"{1000 * r.driver_s / r.n:.0f} |")
+                    f"{1000 * r.driver_s / r.n:.0f} | {1000 * r.driver_cpu_s / r.n:.0f} |")
         print(f"  real {dname}: {r.n} evaluations, {r.wall_s:.0f} s", file=sys.stderr, flush=True)
     header = [f"| driver | evaluations | simulated | best sigma (N), feasible, F_d <= {FD_LIMIT:g} N | found at evaluation "
-              f"| HV (F_d, sigma) at {REAL_REFERENCE} | wall s | driver ms/eval |",
-              "|---|---|---|---|---|---|---|---|"]
+              f"| HV (F_d, sigma) at {REAL_REFERENCE} | wall s | driver ms/eval | driver CPU ms/eval |",
+              "|---|---|---|---|---|---|---|---|---|"]
     return header + rows, curves
 
 
