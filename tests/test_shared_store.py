@@ -47,16 +47,6 @@ REFERENCE = (0.5, 0.25, 0.25, 0.25)
 
 
 @pytest.fixture
-def helpers(monkeypatch, tmp_path):
-    monkeypatch.syspath_prepend(str(HERE))
-    import study_problems
-
-    study_problems.register()
-    monkeypatch.setenv(study_problems.LOG_ENV, str(tmp_path / "sim.log"))
-    return study_problems
-
-
-@pytest.fixture
 def ref_zdt1(helpers, monkeypatch):
     """slow_zdt1 with a reference (benchmark) design, which every driver is told to start from."""
 

@@ -41,16 +41,6 @@ jobs = {jobs}
 NSGA2 = "pop_size = 8\nn_gen = 5"
 
 
-@pytest.fixture
-def helpers(monkeypatch, tmp_path):
-    monkeypatch.syspath_prepend(str(HERE))
-    import study_problems
-
-    study_problems.register()
-    monkeypatch.setenv(study_problems.LOG_ENV, str(tmp_path / "sim.log"))
-    return study_problems
-
-
 def study_file(tmp_path, *, name="s", store="store.sqlite", sleep_s=0.0, fail_above=2.0, driver="nsga2",
                driver_settings=NSGA2, jobs=1, file="study.toml"):
     path = tmp_path / file

@@ -1,0 +1,17 @@
+"""Fixtures shared by the study tests."""
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).parent
+
+
+@pytest.fixture
+def helpers(monkeypatch, tmp_path):
+    """The test-only problems of ``study_problems`` registered, with their simulation log in tmp_path."""
+    monkeypatch.syspath_prepend(str(HERE))
+    import study_problems
+
+    study_problems.register()
+    monkeypatch.setenv(study_problems.LOG_ENV, str(tmp_path / "sim.log"))
+    return study_problems
