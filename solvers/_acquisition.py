@@ -51,7 +51,6 @@ class ConstrainedEI:
 
 def _value_and_gradient(acquisition, u: np.ndarray, step: float = 1e-6) -> tuple[float, np.ndarray]:
     """-acquisition and its forward-difference gradient, all points in one GP call."""
-    n = len(u)
     direction = np.where(u + step <= 1.0, step, -step)
     points = np.vstack([u, u + np.diag(direction)])
     values = -acquisition(points)

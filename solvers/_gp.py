@@ -3,9 +3,10 @@
 Inputs are in the unit cube; outputs are standardised here (mean 0, standard deviation 1)
 before the regressor sees them. Kernel: constant x Matérn-5/2 with one length scale per
 input (ARD) + white noise. The hyperparameters maximise the log marginal likelihood by
-L-BFGS-B from the same default start every round (a start carried over from the previous
-round can stay trapped, e.g. in an input wrongly judged irrelevant), so a fit is a function
-of the data alone. :meth:`FittedGP.predict` evaluates the fitted posterior
+L-BFGS-B from the same default start (a start carried over from an earlier fit can stay
+trapped, e.g. in an input wrongly judged irrelevant), so a fit is a function of the data
+alone; between refits the BO driver keeps them fixed (``theta``) and only conditions on the
+new data. :meth:`FittedGP.predict` evaluates the fitted posterior
 directly from the regressor's factors (the same formulas as ``predict(return_std=True)``,
 without its per-call input checks, which dominate the cost of the acquisition search).
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import Sequence
 import numpy as np
 from scipy.linalg import solve_triangular
 from scipy.optimize import minimize
@@ -51,6 +53,11 @@ class FittedGP:
     y_mean: float
     y_std: float
 
+    @property
+    def theta(self) -> list[float]:
+        """The fitted log hyperparameters."""
+        return self.gp.kernel_.theta.tolist()
+
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation (output units) at ``u`` (m, n_var)."""
         k = self.gp.kernel_
@@ -69,11 +76,16 @@ def _standardise(y: np.ndarray) -> tuple[np.ndarray, float, float]:
     return (y - mean) / std, mean, std
 
 
-def fit(u: np.ndarray, y: np.ndarray, *, max_iter: int = 200) -> FittedGP:
-    """A GP of ``y`` at unit-cube inputs ``u`` with fitted hyperparameters."""
+def fit(u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta: Sequence[float] | None = None) -> FittedGP:
+    """A GP of ``y`` at unit-cube inputs ``u``: hyperparameters fitted, or fixed at ``theta``
+    (log hyperparameters of an earlier fit; the outputs are standardised afresh either way)."""
     z, mean, std = _standardise(np.asarray(y, dtype=float))
-    gp = GaussianProcessRegressor(kernel(u.shape[1]), alpha=JITTER, normalize_y=False,
-                                  optimizer=_lbfgs(max_iter), n_restarts_optimizer=0)
+    if theta is None:
+        gp = GaussianProcessRegressor(kernel(u.shape[1]), alpha=JITTER, normalize_y=False,
+                                      optimizer=_lbfgs(max_iter), n_restarts_optimizer=0)
+    else:
+        gp = GaussianProcessRegressor(kernel(u.shape[1]).clone_with_theta(np.asarray(theta, dtype=float)),
+                                      alpha=JITTER, normalize_y=False, optimizer=None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         gp.fit(u, z)

@@ -23,8 +23,13 @@ class GPModel:
     y: np.ndarray
 
     @classmethod
-    def fit(cls, u: np.ndarray, y: np.ndarray, *, max_iter: int = 200) -> "GPModel":
-        return cls(gp=_gp.fit(u, y, max_iter=max_iter), u=u, y=y)
+    def fit(cls, u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta=None) -> "GPModel":
+        """Hyperparameters fitted, or fixed at ``theta``."""
+        return cls(gp=_gp.fit(u, y, max_iter=max_iter, theta=theta), u=u, y=y)
+
+    @property
+    def theta(self) -> list[float]:
+        return self.gp.theta
 
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self.gp.predict(u)

@@ -8,7 +8,9 @@
   to the objective(s) and one per constraint, and proposes ``batch_size`` designs maximising
   EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B; designs 2..q of a
   round use the Kriging believer (the GPs, hyperparameters fixed, are conditioned on their
-  own mean at the designs already picked).
+  own mean at the designs already picked). Hyperparameters are refitted once the data has
+  grown by ``refit_growth`` (10 %) since the last fit; in between, the GPs keep them and are
+  conditioned on the new data only (a fit costs O(n^3) per likelihood evaluation).
 - Multi-objective problems (unless ``objective`` or ``weights`` picks one scalar cost):
   ParEGO (:mod:`._parego`), one augmented Chebyshev scalarisation per round with its weight
   drawn by the round's seeded generator. By default each objective has its own GP and the
@@ -21,8 +23,8 @@
 - Never repeats: a proposal whose snapped design was already evaluated or proposed is
   replaced by the next local optimum, or jittered until new.
 - Determinism: round r draws from ``default_rng([seed, r])``; the state holds the data told
-  (unit-cube designs, objectives, constraints), the remaining initial design and the round
-  number; every GP is refitted from the data, so a restore continues exactly.
+  (unit-cube designs, objectives, constraints), the remaining initial design, the round
+  number and the hyperparameters of the last fit, so a restore continues exactly.
 """
 from __future__ import annotations
 
@@ -52,6 +54,8 @@ class BayesOptDriver(Driver):
                doc='"objectives": one GP per objective, scalarised inside the acquisition; "scalar": one GP of the scalarised values'),
         Option(name="mc_samples", type=int, default=64, low=2, high=100_000, doc="normal samples for the scalarised moments"),
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
+        Option(name="refit_growth", type=float, default=0.1, low=0.0, high=100.0,
+               doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
         Option(name="include_reference", type=bool, default=False,
                doc="the problem's reference (benchmark) design is the first of the initial design"),
@@ -80,6 +84,8 @@ class BayesOptDriver(Driver):
         self.pending_initial = False
         self.round = 0
         self.modelled: tuple[str, ...] = ()  # the quantities the last round modelled (objective, g<j>, failure)
+        self.theta: dict[str, list[float]] = {}  # log hyperparameters of the last fit, by model
+        self.fitted_at = 0  # data size at the last hyperparameter fit
         self.seen: set[tuple[float, ...]] = set()
 
     def warm_start(self, evaluations) -> None:
@@ -133,33 +139,40 @@ class BayesOptDriver(Driver):
         s, U, F = self.settings, self.U[self.ok], self.F[self.ok]
         feasible = np.all(self.G[self.ok] <= 0.0, axis=1)
 
-        def fit(u, y):
-            return _surrogate.GPModel.fit(u, y, max_iter=s["gp_max_iter"])
+        refit = len(self.U) >= (1.0 + s["refit_growth"]) * self.fitted_at or not self.theta
+
+        def fit(name, u, y):
+            model = _surrogate.GPModel.fit(u, y, max_iter=s["gp_max_iter"],
+                                           theta=None if refit or name not in self.theta else self.theta[name])
+            self.theta[name] = model.theta
+            return model
 
         models = {}
         if self.cost is not None:
             y = self.cost(F)
-            models["objective"] = fit(U, y)
+            models["objective"] = fit("objective", U, y)
         else:
             per_objective, ends = (), None
             if s["parego_model"] == "objectives":
-                per_objective = tuple(fit(U, F[:, i]) for i in range(F.shape[1]))
+                per_objective = tuple(fit(f"f{i}", U, F[:, i]) for i in range(F.shape[1]))
                 ends = _acquisition.predicted_ends(per_objective, U, rng, s["n_candidates"])
             ideal, scale = _parego.normalisation(F, feasible, ends)
             w = _parego.weights((F - ideal) / scale, feasible, rng, s["weight_rule"],
                                 None if ends is None else (ends - ideal) / scale)
             y = _parego.chebyshev((F - ideal) / scale, w, s["rho"])
             if s["parego_model"] == "scalar":
-                models["objective"] = fit(U, y)
+                models["objective"] = fit("objective", U, y)
             else:
                 models["objective"] = _surrogate.ChebyshevModel(
                     models=per_objective, weights=w, rho=s["rho"], ideal=ideal, scale=scale,
                     samples=rng.standard_normal((s["mc_samples"], F.shape[1])))
         for j in range(self.G.shape[1]):
             if np.any(self.G[self.ok, j] > 0.0):
-                models[f"g{j}"] = fit(U, self.G[self.ok, j])
+                models[f"g{j}"] = fit(f"g{j}", U, self.G[self.ok, j])
         if not self.ok.all():
-            models["failure"] = fit(self.U, np.where(self.ok, -1.0, 1.0))
+            models["failure"] = fit("failure", self.U, np.where(self.ok, -1.0, 1.0))
+        if refit:
+            self.fitted_at = len(self.U)
         return models, y
 
     def _propose(self, q: int) -> np.ndarray:
@@ -200,6 +213,7 @@ class BayesOptDriver(Driver):
     def _state(self):
         return {"U": self.U.tolist(), "F": self.F.tolist(), "G": self.G.tolist(), "ok": self.ok.tolist(),
                 "init": self.init.tolist(), "round": self.round,
+                "theta": dict(self.theta), "fitted_at": self.fitted_at,
                 "pending": None if self.pending is None else self.pending.tolist(),
                 "pending_initial": self.pending_initial}
 
@@ -212,6 +226,8 @@ class BayesOptDriver(Driver):
         self.ok = np.array(state["ok"], dtype=bool)
         self.init = np.array(state["init"], dtype=float).reshape(-1, d)
         self.round = int(state["round"])
+        self.theta = {k: list(v) for k, v in state["theta"].items()}
+        self.fitted_at = int(state["fitted_at"])
         self.pending = None if state["pending"] is None else np.array(state["pending"], dtype=float).reshape(-1, d)
         self.pending_initial = bool(state["pending_initial"])
         self.seen = {p.snap(x) for x in self.cube.to_x(self.U)} if len(self.U) else set()

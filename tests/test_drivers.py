@@ -255,3 +255,19 @@ def test_pssa_survives_a_swarm_that_failed_entirely(bnh):
     evaluations = evaluator_for(bnh).evaluate_batch(again)
     driver.tell(again, evaluations)
     assert all(e.status is Status.OK for e in evaluations) and np.isfinite(driver.g).all()  # any success is accepted
+
+
+def test_bo_refits_hyperparameters_once_the_data_grew_enough():
+    problem = make_problem("bnh")
+    driver = make_driver("bo", problem, {"n_init": 6, "n_iterations": 8, "refit_growth": 0.5, "seed": 0,
+                                         "n_candidates": 50, "n_starts": 2})
+    evaluator = evaluator_for(problem)
+    fitted_at, thetas = [], []
+    while not driver.done:
+        designs = driver.ask()
+        driver.tell(designs, evaluator.evaluate_batch(designs))
+        if driver.round:
+            fitted_at.append(driver.fitted_at)
+            thetas.append(driver.theta["f0"])
+    assert fitted_at == [6, 6, 6, 9, 9, 9, 9, 9]  # data sizes 6..13: refits at 6 and at 1.5 x 6 = 9
+    assert thetas[0] == thetas[2] and thetas[3] == thetas[7] and thetas[2] != thetas[3]
