@@ -164,8 +164,10 @@ def test_sigkill_mid_generation_then_resume_loses_nothing(helpers, tmp_path):
     assert 8 < len(before) < 40 and len(before) % 8 != 0 and checkpoint_round == 0
     run1 = helpers.read_log(tmp_path / "run1.log")
     started1 = {x for e, _, x in run1 if e == "start"}
-    in_flight = started1 - {x for e, _, x in run1 if e == "end"}
-    assert len(in_flight) <= 2  # two jobs
+    # in flight at the kill: started but not stored, i.e. running in a worker or finished there with
+    # its result not yet received; with two workers, at most one of each per worker
+    in_flight = started1 - {ev.x for ev in before.values()}
+    assert len(in_flight) <= 2 * 2
 
     resume = run_cli(["study", str(killed), "--quiet"], tmp_path / "run2.log")
     out, err = resume.communicate(timeout=120)
