@@ -276,8 +276,9 @@ def main(argv=None) -> int:
     parser.add_argument("--real-only", action="store_true", help="only the real problem")
     parser.add_argument("--real-evaluations", type=int, default=300)
     parser.add_argument("--jobs", type=int, default=2, help="parallel simulations for the real problem")
-    parser.add_argument("--figure", type=Path, default=REPO / "docs" / "figures" / "drivers.png")
+    parser.add_argument("--figure", type=Path, help="default: docs/figures/drivers.png (drivers_real.png with --real-only)")
     args = parser.parse_args(argv)
+    args.figure = args.figure or REPO / "docs" / "figures" / ("drivers_real.png" if args.real_only else "drivers.png")
     started = time.perf_counter()
     curves = {}
     with tempfile.TemporaryDirectory() as folder:
