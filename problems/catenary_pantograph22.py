@@ -19,9 +19,9 @@ dampings and stiffnesses (variables: :mod:`cp22_settings`).
 Settings: ``speeds_kmh`` (required), ``weights`` (default equal, summing to 1; used as given),
 ``constraints`` ("en50367-ac"), ``filter_hz`` (20), ``bounds`` (overrides), ``variables``
 (a subset of the 22 names; the others stay at the benchmark), ``uplift`` = "variable"
-(F_static is a design variable) | "target" (the static uplift at each speed is F_target(v),
-so that with no aerodynamic force the mean force sits on the target) | a number (N, fixed),
-and ``height_band_mm``.
+(F_static is a design variable) | "target" (the static uplift is tuned at each speed so that the
+simulated mean force lands on F_target(v), from below, to 0.1 N: :mod:`cp22_uplift`; up to four
+simulations per speed, two as a rule) | a number (N, fixed), and ``height_band_mm``.
 """
 from __future__ import annotations
 
@@ -38,6 +38,7 @@ from pcopt.problem import Constraint, Objective, Outcome, Problem
 from pcopt.simulator import simulate
 from pcopt.standards import mean_force_window, target_mean_force
 
+from .cp22_uplift import run_on_target
 from .cp22_settings import (BASELINE, HALF_SPAN, KNOWN, UPLIFT_MODES, _err, _number, active_names, build_variables,
                             number_list)
 
@@ -67,7 +68,7 @@ def _tag(speed_kmh: float) -> str:
 
 class CatenaryPantograph22(Problem):
     name = "catenary_pantograph22"
-    simulator_version = SIMULATOR_VERSION
+    simulator_version = f"{SIMULATOR_VERSION}/cp22-2"  # problem revision 2: the uplift is tuned in target mode
 
     def __init__(self, *, settings=None):
         super().__init__(settings=settings)
@@ -137,8 +138,9 @@ class CatenaryPantograph22(Problem):
             values["F_static"] = float(self.uplift)
         return values
 
-    def models(self, x, speed_kmh: float):
-        """(catenary, pantograph, scenario) of design ``x`` at ``speed_kmh``."""
+    def models(self, x, speed_kmh: float, *, uplift: float | None = None):
+        """(catenary, pantograph, scenario) of design ``x`` at ``speed_kmh``; ``uplift`` (N) sets the
+        static uplift in target mode (default: F_target(v), the first run of the tuning)."""
         values = self.design_values(x)
         spacings = np.array([values[f"L{i}"] for i in range(1, 6)])
         positions, lengths = mirrored_droppers(tuple(spacings * HALF_SPAN / spacings.sum()),
@@ -150,9 +152,22 @@ class CatenaryPantograph22(Problem):
             messenger_wire=dataclasses.replace(cat.messenger_wire, tension=values["T_mw"]))
         stages = tuple(PantographStage(name=s, mass=values[f"m_{s}"], damping=values[f"c_{s}"],
                                        stiffness=values[f"k_{s}"]) for s in STAGES)
-        uplift = target_mean_force(speed_kmh) if self.uplift == "target" else values["F_static"]
+        if self.uplift != "target":
+            uplift = values["F_static"]
+        elif uplift is None:
+            uplift = target_mean_force(speed_kmh)
         pantograph = dataclasses.replace(self.pantograph, stages=stages, static_uplift=uplift)
         return catenary, pantograph, Scenario.at_kmh(speed_kmh, filter_cutoff=self.filter_hz)
+
+    def _run(self, x, speed_kmh: float):
+        """(catenary, pantograph, result, number of simulations) of design ``x`` at ``speed_kmh``."""
+        if self.uplift != "target":
+            catenary, pantograph, scenario = self.models(x, speed_kmh)
+            return catenary, pantograph, simulate(catenary, pantograph, scenario), 1
+        result, uplift, n_runs = run_on_target(lambda f0: simulate(*self.models(x, speed_kmh, uplift=f0)),
+                                               lambda r: r.pantographs[0].stats.mean, target_mean_force(speed_kmh))
+        catenary, pantograph, _ = self.models(x, speed_kmh, uplift=uplift)
+        return catenary, pantograph, result, n_runs
 
     def _evaluate(self, x) -> Outcome:
         f_d = sigma = 0.0
@@ -160,8 +175,7 @@ class CatenaryPantograph22(Problem):
         metrics: dict[str, float] = {}
         static = None
         for v, w in zip(self.speeds_kmh, self.weights):
-            catenary, pantograph, scenario = self.models(x, v)
-            result = simulate(catenary, pantograph, scenario)
+            catenary, pantograph, result, n_runs = self._run(x, v)
             stats, tag = result.pantographs[0].stats, _tag(v)
             low, high = self.window.bounds(v)
             f_d += w * abs(stats.mean - target_mean_force(v))
@@ -171,6 +185,7 @@ class CatenaryPantograph22(Problem):
                             stats.max - MAX_FORCE, -stats.min, uplift_mm - MAX_UPLIFT_MM]
             metrics.update({f"{k}_{tag}": val for k, val in stats.as_dict().items()})
             metrics.update({f"uplift_mm_{tag}": uplift_mm, f"static_uplift_{tag}": pantograph.static_uplift,
+                            f"runs_{tag}": float(n_runs),
                             f"wall_s_{tag}": result.wall_s, f"amplification_{tag}": result.wave.amplification,
                             f"doppler_{tag}": result.wave.doppler})
             static = result.static

@@ -10,6 +10,7 @@ import pytest
 from pcopt.errors import InputError, SimulationError
 from pcopt.problem import Status, make_problem
 from pcopt.problems import catenary_pantograph22 as cp22
+from pcopt.problems.cp22_uplift import TARGET_TOLERANCE
 from pcopt.results import ContactForceStats, StaticShape
 from pcopt.standards import mean_force_window, target_mean_force
 
@@ -98,11 +99,23 @@ def test_objectives_are_weighted_sums_over_speeds(fake):
     x = list(p.reference_design())
     x[NAMES.index("T_cw")] = 30e3
     ev = p.evaluate(x)
-    assert ev.status is Status.OK and len(sim.calls) == 2
-    assert [c[1].static_uplift for c in sim.calls] == [target_mean_force(80), target_mean_force(160)]
-    assert ev.objectives[0] == pytest.approx(1.0)  # |mean - target| = 1 N at both speeds
+    # the fake runs 1 N below its uplift: the tuning needs a second run per speed, which lands on the aim
+    aim = [target_mean_force(v) - TARGET_TOLERANCE for v in (80, 160)]
+    assert ev.status is Status.OK and len(sim.calls) == 4
+    assert [c[1].static_uplift for c in sim.calls] == pytest.approx([aim[0], aim[0] + 1, aim[1], aim[1] + 1])
+    assert ev.objectives[0] == pytest.approx(TARGET_TOLERANCE)  # |mean - target| at both speeds
     assert ev.objectives[1] == pytest.approx(0.3 * (10 + 3 + 0.8) + 0.7 * (10 + 3 + 1.6))
-    assert ev.metrics["std_80kmh"] == pytest.approx(13.8) and ev.metrics["static_uplift_160kmh"] == target_mean_force(160)
+    assert ev.metrics["std_80kmh"] == pytest.approx(13.8) and ev.metrics["runs_160kmh"] == 2
+    assert ev.metrics["static_uplift_160kmh"] == pytest.approx(aim[1] + 1)
+    assert ev.feasible  # the mean sits just below the EN 50367 AC upper limit, which is the target
+
+
+def test_fixed_uplift_runs_once_per_speed(fake):
+    sim = fake()
+    p = problem(speeds_kmh=[80, 160], uplift=90.0)
+    ev = p.evaluate(p.reference_design())
+    assert len(sim.calls) == 2 and [c[1].static_uplift for c in sim.calls] == [90.0, 90.0]
+    assert ev.objectives[0] == pytest.approx(0.5 * abs(89 - target_mean_force(80)) + 0.5 * abs(89 - target_mean_force(160)))
 
 
 def test_constraints(fake):
