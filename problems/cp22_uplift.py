@@ -9,7 +9,9 @@ target is also the upper limit, so a mean "on the target" must be reached from b
 Rule (assumptions, fixed once for every design, speed and study):
 
 * aim at ``F_target(v) - TARGET_TOLERANCE`` and accept a mean within ``TARGET_TOLERANCE`` of the
-  aim, i.e. F_m in [F_target - 0.1 N, F_target]: the target met to 0.1 N, never above it;
+  aim, i.e. F_m in [F_target - 0.5 N, F_target]: the target met to 0.5 N (0.5 % of the force, far
+  finer than a pantograph's uplift is set in service), never above it. The band is wide enough
+  that one correction is enough as a rule (two simulations per speed); a 0.1 N band took three;
 * the first run uses F_static = aim; the next one moves F_static by the error (the mean follows
   the uplift with a slope near 1); later runs use the secant slope of the last two, clipped to
   [0.5, 2];
@@ -21,7 +23,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-TARGET_TOLERANCE = 0.05  # N: aim 0.05 N below the target, accept +-0.05 N around the aim
+TARGET_TOLERANCE = 0.25  # N: aim 0.25 N below the target, accept +-0.25 N around the aim
 MAX_TUNING_RUNS = 4  # simulations per speed, at most
 SLOPE_RANGE = (0.5, 2.0)  # d F_m / d F_static accepted from the secant
 

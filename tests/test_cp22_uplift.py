@@ -1,4 +1,4 @@
-"""Target-mode uplift tuning: the mean lands in [target - 0.1 N, target] when it follows the uplift."""
+"""Target-mode uplift tuning: the mean lands in [target - 0.5 N, target] when it follows the uplift."""
 from __future__ import annotations
 
 import math
@@ -27,7 +27,7 @@ def tune(mean_of_uplift):
     (lambda f: f + 0.49, 2),  # the benchmark at 80 km/h, 0.5 N above
     (lambda f: 0.95 * f + 3.0, 2),  # frame spring: slope below one
     (lambda f: 0.6 * f + 25.0, 3),  # far from slope one: the secant finishes it
-    (lambda f: f + 2.0 * math.sin(f / 10.0), 3),  # mildly non-linear
+    (lambda f: f + 2.0 * math.sin(f / 10.0), 2),  # mildly non-linear, 1.9 N off at first
 ])
 def test_mean_lands_below_the_target(mean_of_uplift, runs):
     mean, n_runs = tune(mean_of_uplift)
