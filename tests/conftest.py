@@ -15,3 +15,11 @@ def helpers(monkeypatch, tmp_path):
     study_problems.register()
     monkeypatch.setenv(study_problems.LOG_ENV, str(tmp_path / "sim.log"))
     return study_problems
+
+
+@pytest.fixture
+def kill_resume(helpers):
+    """The SIGKILL-then-resume helpers of ``kill_resume`` (subprocesses through the CLI)."""
+    import kill_resume
+
+    return kill_resume

@@ -6,19 +6,15 @@ the two other drivers, through the CLI in a subprocess.)
 from __future__ import annotations
 
 import json
-import os
-import signal
 import sys
 import types
-from pathlib import Path
 
 import pytest
 
 from pcopt.cli import main as cli_main
-from pcopt.store import SQLiteStore, open_store
+from pcopt.store import open_store
 from pcopt.study import load_study, run_study
 
-HERE = Path(__file__).parent
 
 STUDY = """
 [study]
@@ -107,47 +103,11 @@ def test_drivers_share_one_store_and_never_simulate_a_design_twice(helpers, ref_
 
 
 @pytest.mark.parametrize("driver", ["pssa", "bo"])
-def test_sigkill_then_resume_loses_nothing_and_ends_like_an_uninterrupted_run(helpers, tmp_path, driver):
-    from test_study_run import run_cli, wait_for_evaluations  # the subprocess helpers of the NSGA-II test
-
+def test_sigkill_then_resume_loses_nothing_and_ends_like_an_uninterrupted_run(helpers, kill_resume, tmp_path, driver):
     reference = study_file(tmp_path, name="s", driver=driver, problem="slow_zdt1", store="ref.sqlite",
                            sleep_s=0.25, jobs=2, file="ref.toml")
     killed = study_file(tmp_path, name="s", driver=driver, problem="slow_zdt1", store="killed.sqlite",
                         sleep_s=0.25, jobs=2, file="killed.toml")
-    ref_proc = run_cli(["study", str(reference), "--quiet"], tmp_path / "ref.log")
-    proc = run_cli(["study", str(killed), "--quiet"], tmp_path / "run1.log")
-    try:
-        wait_for_evaluations(tmp_path / "killed.sqlite", 9, proc)  # past the first round (6 designs)
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-    with SQLiteStore(tmp_path / "killed.sqlite", create=False) as store:
-        before = {r.evaluation.key: r.evaluation for r in store.study_evaluations("s")}
-        assert store.load_checkpoint("s") is not None
-    started1 = {x for e, _, x in helpers.read_log(tmp_path / "run1.log") if e == "start"}
-    in_flight = started1 - {ev.x for ev in before.values()}  # started, result not stored when killed
-    assert len(in_flight) <= 3  # two jobs running, and one result on its way to the store
-
-    resume = run_cli(["study", str(killed), "--quiet"], tmp_path / "run2.log")
-    out, err = resume.communicate(timeout=180)
-    assert resume.returncode == 0, err
-    ref_out, ref_err = ref_proc.communicate(timeout=180)
-    assert ref_proc.returncode == 0, ref_err
-
-    started2 = [x for e, _, x in helpers.read_log(tmp_path / "run2.log") if e == "start"]
-    assert len(started2) == len(set(started2))
-    assert set(started2) & started1 <= in_flight  # at most the in-flight designs were simulated again
-    assert not set(started2) & {ev.x for ev in before.values()}  # nothing completed was simulated again
-    with SQLiteStore(tmp_path / "killed.sqlite", create=False) as store:
-        after = {r.evaluation.key: r.evaluation for r in store.study_evaluations("s")}
-        front = store.pareto_frame("s")[["f1", "f2"]].to_numpy()
-    with SQLiteStore(tmp_path / "ref.sqlite", create=False) as store:
-        uninterrupted = {r.evaluation.key for r in store.study_evaluations("s")}
-        front_ref = store.pareto_frame("s")[["f1", "f2"]].to_numpy()
-    assert all(after[k] == ev for k, ev in before.items())  # nothing completed was lost or changed
-    assert set(after) == uninterrupted  # the same designs as the uninterrupted run
-    assert len(after) - len(before) == len(started2)  # the resume simulated exactly what was missing
-    assert front.shape == front_ref.shape and (front == front_ref).all()
+    # past the first round (6 designs)
+    run = kill_resume.kill_and_resume(tmp_path, killed=killed, reference=reference, study="s", kill_at=9, jobs=2)
+    assert len(run.before) < len(run.after)

@@ -1,23 +1,12 @@
 """The study loop: cache hits, in-batch dedup, failures, a second writer, SIGKILL + resume, dask."""
 from __future__ import annotations
 
-import os
-import signal
-import sqlite3
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from pcopt.store import SQLiteStore, StudyLockedError, open_store
+from pcopt.store import StudyLockedError, open_store
 from pcopt.study import load_study, run_study
-
-HERE = Path(__file__).parent
-RUNNER = ("import sys, study_problems; study_problems.register(); from pcopt.cli import main; "
-          "sys.exit(main(sys.argv[1:]))")
 
 STUDY = """
 [study]
@@ -102,90 +91,24 @@ def test_changed_settings_under_the_same_name_are_refused(helpers, tmp_path):
         run_study(load_study(path, ["driver.seed=8"]), progress=False)
 
 
-def subprocess_env(log: Path) -> dict[str, str]:
-    import pcopt  # the pcopt under test (installed, or the checkout in dev mode), not the checkout's folder
-
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE), str(Path(pcopt.__file__).resolve().parent.parent)]))
-    env["PCOPT_TEST_SIM_LOG"] = str(log)
-    return env
-
-
-def run_cli(args, log, **kw):
-    return subprocess.Popen([sys.executable, "-c", RUNNER, *args], env=subprocess_env(log), cwd=log.parent,
-                            start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
-
-
-def count_evaluations(path: Path) -> int:
-    try:
-        with sqlite3.connect(path, timeout=5) as db:
-            return db.execute("SELECT COUNT(*) FROM evaluations").fetchone()[0]
-    except sqlite3.OperationalError:  # not created yet
-        return 0
-
-
-def wait_for_evaluations(path: Path, n: int, proc) -> None:
-    deadline = time.monotonic() + 120
-    while count_evaluations(path) < n:
-        assert proc.poll() is None, proc.stderr.read()
-        assert time.monotonic() < deadline, "timeout"
-        time.sleep(0.02)
-
-
-def final_population(path: Path, name: str):
-    with SQLiteStore(path, create=False) as store:
-        X, F = (store.load_checkpoint(name).state["driver"]["algorithm"].pop.get(k) for k in ("X", "F"))
-        stored = {r.evaluation.key: r.evaluation for r in store.study_evaluations(name)}
-        front = store.pareto_frame(name)[["f1", "f2"]].to_numpy()
-    return X, F, stored, front
-
-
-def test_sigkill_mid_generation_then_resume_loses_nothing(helpers, tmp_path):
+def test_sigkill_mid_generation_then_resume_loses_nothing(helpers, kill_resume, tmp_path):
     """Kill a 2-job study with SIGKILL in its second generation; the resume re-simulates only what
     was in flight and ends with the same population and front as an uninterrupted run."""
     reference = study_file(tmp_path, name="s", store="ref.sqlite", sleep_s=0.4, jobs=2, file="ref.toml")
     killed = study_file(tmp_path, name="s", store="killed.sqlite", sleep_s=0.4, jobs=2, file="killed.toml")
-    ref_proc = run_cli(["study", str(reference), "--quiet"], tmp_path / "ref.log")
-    proc = run_cli(["study", str(killed), "--quiet"], tmp_path / "run1.log")
-    try:
-        wait_for_evaluations(tmp_path / "killed.sqlite", 1, proc)
-        # a second writer on the same study is refused with a clear message while the first runs
+
+    def second_writer_is_refused(proc):
         with pytest.raises(StudyLockedError, match=rf"pid {proc.pid} .*a second writer is refused"):
             run_study(load_study(killed), progress=False)
-        wait_for_evaluations(tmp_path / "killed.sqlite", 11, proc)  # generation 2 of 5 (8 designs each) under way
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.communicate()
-    with SQLiteStore(tmp_path / "killed.sqlite", create=False) as store:
-        before = {r.evaluation.key: r.evaluation for r in store.study_evaluations("s")}
-        checkpoint_round = store.load_checkpoint("s").round
-    assert 8 < len(before) < 40 and len(before) % 8 != 0 and checkpoint_round == 0
-    run1 = helpers.read_log(tmp_path / "run1.log")
-    started1 = {x for e, _, x in run1 if e == "start"}
-    # in flight at the kill: started but not stored, i.e. running in a worker or finished there with
-    # its result not yet received; with two workers, at most one of each per worker
-    in_flight = started1 - {ev.x for ev in before.values()}
-    assert len(in_flight) <= 2 * 2
 
-    resume = run_cli(["study", str(killed), "--quiet"], tmp_path / "run2.log")
-    out, err = resume.communicate(timeout=120)
-    assert resume.returncode == 0, err
-    assert "Pareto front" in out
-    ref_out, ref_err = ref_proc.communicate(timeout=120)
-    assert ref_proc.returncode == 0, ref_err
-
-    started2 = [x for e, _, x in helpers.read_log(tmp_path / "run2.log") if e == "start"]
-    assert len(started2) == len(set(started2))
-    assert set(started2) & started1 <= in_flight  # at most the in-flight designs were simulated again
-    assert not set(started2) & {ev.x for ev in before.values()}  # nothing completed was re-simulated
-    X, F, after, front = final_population(tmp_path / "killed.sqlite", "s")
-    assert all(after[k] == ev for k, ev in before.items())  # nothing completed was lost or changed
-    X_ref, F_ref, after_ref, front_ref = final_population(tmp_path / "ref.sqlite", "s")
-    assert np.array_equal(X, X_ref) and np.array_equal(F, F_ref)
-    assert set(after) == set(after_ref) and np.array_equal(front, front_ref)
-    assert len(after) - len(before) == len(started2)  # the resume simulated exactly what was missing
+    # generation 2 of 5 (8 designs each) under way at the kill
+    run = kill_resume.kill_and_resume(tmp_path, killed=killed, reference=reference, study="s", kill_at=11, jobs=2,
+                                      while_running=second_writer_is_refused)
+    assert 8 < len(run.before) < 40 and len(run.before) % 8 != 0 and run.checkpoint_round == 0
+    assert "Pareto front" in run.resume_stdout
+    population, population_ref = (c.state["driver"]["algorithm"].pop for c in (run.checkpoint, run.reference_checkpoint))
+    assert np.array_equal(population.get("X"), population_ref.get("X"))
+    assert np.array_equal(population.get("F"), population_ref.get("F"))
 
 
 def test_study_on_a_dask_local_cluster_matches_loky(helpers, tmp_path):
