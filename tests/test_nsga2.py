@@ -1,4 +1,5 @@
-"""NSGA-II driver: convergence on analytic fronts, snapped-duplicate elimination, determinism, exact resume."""
+"""NSGA-II driver: convergence on analytic fronts, snapped-duplicate elimination, exact resume of the
+population. (Determinism, the common budget and failures: the conformance suite in test_drivers.py.)"""
 from __future__ import annotations
 
 import dataclasses
@@ -60,13 +61,6 @@ def test_designs_are_snapped_and_never_duplicated():
         driver.tell(designs, evaluator.evaluate_batch(designs))
 
 
-def test_same_seed_same_run_other_seed_other_run():
-    problem = make_problem("zdt1", {"n_var": 4})
-    a, b, c = (run(make_driver("nsga2", problem, {"pop_size": 12, "n_gen": 6, "seed": s}), problem) for s in (5, 5, 6))
-    assert np.array_equal(a.population()[0], b.population()[0])
-    assert not np.array_equal(a.population()[0], c.population()[0])
-
-
 @pytest.mark.parametrize("stop_after", [1, 3])
 def test_restored_state_continues_exactly(stop_after):
     problem = make_problem("bnh")
@@ -106,12 +100,6 @@ def test_failed_evaluations_are_dominated_and_infeasible():
     assert failed_x
     X = driver.population()[0]
     assert not {tuple(x) for x in X} & failed_x  # enough feasible designs to push every failed one out
-
-
-def test_common_budget_cuts_a_generation():
-    problem = make_problem("zdt1")
-    driver = run(make_driver("nsga2", problem, {"pop_size": 10, "n_gen": 5, "max_evaluations": 25, "seed": 0}), problem)
-    assert driver.n_told == 25 and driver.done and driver.planned_evaluations == 50
 
 
 def test_told_designs_must_be_the_asked_ones():
