@@ -101,3 +101,26 @@ def test_errors_are_one_line(finished, tmp_path, capsys, argv, fragment):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and fragment in err and "Traceback" not in err
     assert err.startswith(f"pcopt {argv[0]}: error: ")
+
+
+def test_a_closed_pipe_ends_the_output_quietly(finished, tmp_path):
+    """``pcopt export STORE --study S --csv - | head -1``: no traceback when the reader leaves early."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import pcopt
+
+    _, store, _, _ = finished
+    many = tmp_path / "many.sqlite"
+    study = (tmp_path / "bnh.toml").read_text().replace(str(store), str(many)).replace("n_gen = 3", "n_gen = 60")
+    (tmp_path / "many.toml").write_text(study)
+    assert main(["study", str(tmp_path / "many.toml"), "--quiet"]) == 0
+    env = dict(os.environ, PYTHONPATH=str(Path(pcopt.__file__).resolve().parent.parent))
+    proc = subprocess.Popen([sys.executable, "-m", "pcopt", "export", str(many), "--study", "bnh_nsga2", "--csv", "-"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env, cwd=tmp_path)
+    proc.stdout.readline()
+    proc.stdout.close()  # the reader goes away with most of the 600 rows (well over a pipe buffer) unread
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141 and "Traceback" not in err, err

@@ -121,6 +121,20 @@ def test_pareto_history_design_figures_from_synthetic_data(tmp_path):
         assert_png(tmp_path / f"{name}.png")
 
 
+@pytest.mark.parametrize("driver, driven", [
+    ({"name": "pssa", "objective": "sigma"}, ("sigma",)),  # the history of a single-objective run: best sigma
+    ({"name": "pssa", "weights": [1.0, 1.0]}, ("F_d", "sigma")),
+    ({"name": "nsga2"}, ("F_d", "sigma")),
+])
+def test_history_follows_what_the_driver_minimised(driver, driven):
+    from types import SimpleNamespace
+
+    from pcopt.plots.sources import StudyData
+
+    record = SimpleNamespace(objectives=("F_d", "sigma"), spec={"driver": driver})
+    assert StudyData(name="s", record=record, frame=pd.DataFrame()).driven_objectives == driven
+
+
 def test_speed_sweep_leaves_a_gap_for_a_failed_speed(tmp_path):
     from types import SimpleNamespace
 

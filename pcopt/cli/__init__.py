@@ -7,6 +7,7 @@ takes the parsed arguments and returns the exit code. Errors a user can fix
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from ..errors import PcoptError
@@ -42,6 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"pcopt {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (``pcopt show | head``): stop quietly, as the shell tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that the exit flush cannot fail again
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

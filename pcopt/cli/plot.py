@@ -115,8 +115,8 @@ def run_history(args: argparse.Namespace) -> int:
         traces = []
         for name in names:
             study = sources.load_study(store, name)
-            traces.append(StudyTrace.from_frame(study.name, study.frame, study.objectives, problem=study.record.problem,
-                                                unit=sources.objective_unit(study)))
+            traces.append(StudyTrace.from_frame(study.name, study.frame, study.driven_objectives,
+                                                problem=study.record.problem, unit=sources.objective_unit(study)))
         plot_history(traces, path)
     return _done(path)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 
 from ..errors import InputError
 
@@ -36,7 +37,7 @@ def add_parsers(subparsers) -> None:
                                                "variable, objective and constraint (then error, wall time, metrics).")
     export.add_argument("store", metavar="STORE", help="result store (SQLite file)")
     export.add_argument("--study", metavar="NAME", required=True, help="study to export")
-    export.add_argument("--csv", metavar="FILE", required=True, help="CSV file to write")
+    export.add_argument("--csv", metavar="FILE", required=True, help="CSV file to write, or - for standard output")
     export.set_defaults(func=run_export)
 
 
@@ -119,6 +120,9 @@ def run_export(args: argparse.Namespace) -> int:
     first = ["key", "status", "feasible", "generation", *[v.name for v in record.variables], *record.objectives,
              *record.constraints, "error", "wall_s"]
     frame = frame[first + [c for c in frame.columns if c not in first and c not in ("seq", "driver", "cached")]]
+    if args.csv == "-":
+        frame.to_csv(sys.stdout, index=False)
+        return 0
     try:
         frame.to_csv(args.csv, index=False)
     except OSError as exc:

@@ -31,6 +31,13 @@ class StudyData:
     def variables(self):
         return tuple(self.record.variables)
 
+    @property
+    def driven_objectives(self) -> tuple[str, ...]:
+        """What the driver minimised: the one objective named by ``[driver] objective`` (PSSA, BO on
+        one objective of several), else every objective."""
+        named = dict(self.record.spec.get("driver", {})).get("objective")
+        return (named,) if isinstance(named, str) and named in self.objectives else self.objectives
+
 
 def open_existing(path: str | os.PathLike):
     """The existing store at ``path`` (an error naming the path if there is none)."""
