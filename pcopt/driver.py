@@ -129,6 +129,13 @@ class Driver(ABC):
     def _restore(self, state: Any) -> None: ...
 
 
+def minimised_objectives(objectives: Sequence[str], driver_settings: Mapping[str, Any]) -> tuple[str, ...]:
+    """What a driver set up with ``driver_settings`` minimises: the one objective its ``objective``
+    setting names (PSSA and BO on one objective of several), else every objective."""
+    named = driver_settings.get("objective")
+    return (named,) if isinstance(named, str) and named in objectives else tuple(objectives)
+
+
 # -- registry -------------------------------------------------------------------------
 BUILTIN_DRIVERS = {
     "nsga2": "pcopt.solvers.nsga2:NSGA2Driver",

@@ -44,6 +44,25 @@ def test_study_prints_front_and_progress(finished):
     assert lines[3].split() == ["design", "f1", "f2", "feasible"] and len(lines) == 4 + n_front
 
 
+def test_a_single_objective_run_reports_its_best_design(tmp_path, capsys):
+    """PSSA minimising f2 of BNH: the report names the best feasible f2 and where it was found."""
+    study = STUDY.format(store=tmp_path / "store.sqlite").replace('name = "bnh_nsga2"', 'name = "bnh_pssa"')
+    study = study.replace('name = "nsga2"', 'name = "pssa"').replace("pop_size = 10\nn_gen = 3",
+                                                                     'objective = "f2"\nn_particles = 6\nn_temperatures = 2')
+    (tmp_path / "pssa.toml").write_text(study)
+    assert main(["study", str(tmp_path / "pssa.toml"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    with open_store(tmp_path / "store.sqlite") as store:
+        frame = store.evaluations_frame("bnh_pssa")
+    feasible = frame[frame.feasible]
+    best = feasible.f2.idxmin()
+    position = list(frame.index).index(best) + 1
+    line = next(line for line in out.splitlines() if line.startswith("best "))
+    assert line == (f"best f2 (what the driver minimised): {feasible.f2.min():.4g}; design {frame.key[best][:12]}, "
+                    f"evaluation {position} of {len(frame)}")
+    assert len(frame) > 6
+
+
 def test_rerun_evaluates_nothing(finished, capsys):
     path, _, _, _ = finished
     assert main(["study", str(path), "--quiet"]) == 0

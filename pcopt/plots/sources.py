@@ -35,8 +35,9 @@ class StudyData:
     def driven_objectives(self) -> tuple[str, ...]:
         """What the driver minimised: the one objective named by ``[driver] objective`` (PSSA, BO on
         one objective of several), else every objective."""
-        named = dict(self.record.spec.get("driver", {})).get("objective")
-        return (named,) if isinstance(named, str) and named in self.objectives else self.objectives
+        from ..driver import minimised_objectives
+
+        return minimised_objectives(self.objectives, dict(self.record.spec.get("driver", {})))
 
 
 def open_existing(path: str | os.PathLike):

@@ -12,14 +12,36 @@ from typing import Any
 
 import pandas as pd
 
+from ..driver import minimised_objectives
 from ..errors import InputError
 from ..evaluator import Evaluator, problem_id
 from ..problem import Evaluation, Problem
 from ..store import FINISHED, RUNNING, Store, StudyRecord, StudySummary, open_store
+from ..store.frames import pareto_frame
 from .progress import StudyProgress
 from .spec import StudySpec
 
 UNLIMITED = 10**9  # Driver max_evaluations default: no common budget
+
+
+@dataclass(frozen=True, kw_only=True)
+class BestDesign:
+    """The best feasible design of a study whose driver minimised one objective."""
+
+    key: str
+    objective: str
+    value: float  # in the objective's unit
+    evaluation: int  # its place in the study's evaluation order, from 1
+
+
+def best_design(frame: pd.DataFrame, objective: str) -> BestDesign | None:
+    """The feasible row of ``frame`` (evaluation order) with the lowest ``objective``; None if none is feasible."""
+    feasible = frame[frame["feasible"].astype(bool)] if len(frame) else frame
+    if feasible.empty:
+        return None
+    label = feasible[objective].idxmin()
+    return BestDesign(key=str(frame.at[label, "key"]), objective=objective, value=float(frame.at[label, objective]),
+                      evaluation=int(frame.index.get_loc(label)) + 1)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -37,6 +59,8 @@ class StudyResult:
     run_s: float  # s, this run
     elapsed_s: float  # s, all runs of the study
     status: str
+    minimised: tuple[str, ...] = ()  # what the driver minimised (one of the objectives, or all of them)
+    best: BestDesign | None = None  # with one minimised objective: the best feasible design
 
 
 def run_study(spec: StudySpec, *, store: Store | None = None, progress: bool = True) -> StudyResult:
@@ -76,10 +100,14 @@ def run_study(spec: StudySpec, *, store: Store | None = None, progress: bool = T
                     round_ += 1
             run_s = time.time() - started
             store.set_status(name, FINISHED, elapsed_s=record.elapsed_s + run_s)
-        return StudyResult(name=name, store=store.location, objectives=tuple(o.name for o in problem.objectives),
-                           summary=store.summary(name), front=store.pareto_frame(name), reference=reference,
+        objectives = tuple(o.name for o in problem.objectives)
+        minimised = minimised_objectives(objectives, spec.driver.settings)
+        frame = store.evaluations_frame(name)
+        return StudyResult(name=name, store=store.location, objectives=objectives,
+                           summary=store.summary(name), front=pareto_frame(frame, objectives), reference=reference,
                            simulated_now=bar.simulated, cached_now=bar.hits, run_s=run_s,
-                           elapsed_s=record.elapsed_s + run_s, status=FINISHED)
+                           elapsed_s=record.elapsed_s + run_s, status=FINISHED, minimised=minimised,
+                           best=best_design(frame, minimised[0]) if len(minimised) == 1 else None)
     finally:
         if own_store:
             store.close()

@@ -1,4 +1,5 @@
-"""Text report of a study: the Pareto front with the benchmark design as a reference row."""
+"""Text report of a study: the best design when the driver minimised one objective, then the
+Pareto front with the benchmark design as a reference row."""
 from __future__ import annotations
 
 import math
@@ -44,6 +45,8 @@ def format_report(result: StudyResult) -> str:
              f"{s.n_evaluations} evaluations: {s.n_simulated} simulated, {s.n_cached} cached, {s.n_failed} failed, "
              f"{s.n_feasible} feasible; this run simulated {result.simulated_now} and took "
              f"{result.run_s:.1f} s (all runs {result.elapsed_s:.1f} s)"]
+    if result.best is not None:
+        lines.append(_best_line(result))
     table = front_table(result)
     n_front = len(result.front)
     if n_front == 0:
@@ -56,6 +59,16 @@ def format_report(result: StudyResult) -> str:
         better = _dominating(result)
         lines.append(f"{better} front designs beat the benchmark on every objective")
     return "\n".join(lines)
+
+
+def _best_line(result: StudyResult) -> str:
+    best = result.best
+    line = f"best {best.objective} (what the driver minimised): {best.value:.4g}"
+    ref = result.reference
+    if ref is not None and ref.feasible:
+        benchmark = ref.objectives[result.objectives.index(best.objective)]
+        line += f" against {benchmark:.4g} for the benchmark ({_change(best.value, benchmark)})"
+    return line + f"; design {best.key[:12]}, evaluation {best.evaluation} of {result.summary.n_evaluations}"
 
 
 def _dominating(result: StudyResult) -> int:
