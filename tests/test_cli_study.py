@@ -61,6 +61,8 @@ def test_a_single_objective_run_reports_its_best_design(tmp_path, capsys):
     assert line == (f"best f2 (what the driver minimised): {feasible.f2.min():.4g}; design {frame.key[best][:12]}, "
                     f"evaluation {position} of {len(frame)}")
     assert len(frame) > 6
+    assert main(["show", str(tmp_path / "store.sqlite")]) == 0
+    assert f"  best f2: {feasible.f2.min():.4g} (design {frame.key[best][:12]}, evaluation {position})" in capsys.readouterr().out
 
 
 def test_rerun_evaluates_nothing(finished, capsys):

@@ -87,6 +87,16 @@ def study_json(store, name: str) -> dict:
             "pareto": pareto}
 
 
+def best_of(store, name: str):
+    """The best feasible design of a study whose driver minimised one objective, else None."""
+    from ..driver import minimised_objectives
+    from ..study.loop import best_design
+
+    record = store.study(name)
+    minimised = minimised_objectives(record.objectives, dict(record.spec.get("driver", {})))
+    return best_design(store.evaluations_frame(name), minimised[0]) if len(minimised) == 1 else None
+
+
 def run_show(args: argparse.Namespace) -> int:
     with _open(args.store) as store:
         names = [s.name for s in store.studies()]
@@ -95,6 +105,7 @@ def run_show(args: argparse.Namespace) -> int:
                 raise InputError(field="--study", source=args.store, reason=f"no study {args.study!r}; studies: {names}")
             names = [args.study]
         studies = [study_json(store, n) for n in names]
+        best = {} if args.json else {n: best_of(store, n) for n in names}  # the JSON keeps its documented shape
     if args.json:
         print(json.dumps({"studies": studies}))
         return 0
@@ -104,6 +115,9 @@ def run_show(args: argparse.Namespace) -> int:
         print(f"{s['name']}: driver {s['driver']}, {s['status']}; {s['n_evaluations']} evaluations "
               f"({s['n_simulated']} simulated, {s['n_cached']} cached, {s['n_failed']} failed); "
               f"Pareto front: {len(s['pareto'])} designs")
+        if best[s["name"]] is not None:
+            b = best[s["name"]]
+            print(f"  best {b.objective}: {b.value:.4g} (design {b.key[:12]}, evaluation {b.evaluation})")
         for p in s["pareto"]:
             objs = "  ".join(f"{k}={v:.4g}" if v is not None else f"{k}=inf" for k, v in p["objectives"].items())
             print(f"  {p['key'][:12]}  {objs}")
