@@ -50,8 +50,9 @@ def test_a_single_objective_run_reports_its_best_design(tmp_path, capsys):
     study = study.replace('name = "nsga2"', 'name = "pssa"').replace("pop_size = 10\nn_gen = 3",
                                                                      'objective = "f2"\nn_particles = 6\nn_temperatures = 2')
     (tmp_path / "pssa.toml").write_text(study)
-    assert main(["study", str(tmp_path / "pssa.toml"), "--quiet"]) == 0
-    out = capsys.readouterr().out
+    assert main(["study", str(tmp_path / "pssa.toml")]) == 0
+    out, err = capsys.readouterr()
+    assert "best f2=" in err and "f1=" not in err  # the progress bar follows the minimised objective
     with open_store(tmp_path / "store.sqlite") as store:
         frame = store.evaluations_frame("bnh_pssa")
     feasible = frame[frame.feasible]

@@ -85,8 +85,10 @@ def run_study(spec: StudySpec, *, store: Store | None = None, progress: bool = T
             planned = getattr(driver, "planned_evaluations", None) or UNLIMITED
             total = min(planned, driver.max_evaluations)
             seen = [row.evaluation for row in store.study_evaluations(name)]
+            objectives = tuple(o.name for o in problem.objectives)
+            minimised = minimised_objectives(objectives, spec.driver.settings)
             with StudyProgress(name=name, total=None if total >= UNLIMITED else total, initial=driver.n_told,
-                               objectives=[o.name for o in problem.objectives], seen=seen, enabled=progress) as bar, \
+                               objectives=objectives, shown=minimised, seen=seen, enabled=progress) as bar, \
                     Evaluator(problem, store, study=name, driver=driver.name, jobs=spec.run.jobs,
                               backend=spec.run.backend, scheduler=spec.run.scheduler, on_result=bar.update) as evaluator:
                 while not driver.done:
@@ -100,8 +102,6 @@ def run_study(spec: StudySpec, *, store: Store | None = None, progress: bool = T
                     round_ += 1
             run_s = time.time() - started
             store.set_status(name, FINISHED, elapsed_s=record.elapsed_s + run_s)
-        objectives = tuple(o.name for o in problem.objectives)
-        minimised = minimised_objectives(objectives, spec.driver.settings)
         frame = store.evaluations_frame(name)
         return StudyResult(name=name, store=store.location, objectives=objectives,
                            summary=store.summary(name), front=pareto_frame(frame, objectives), reference=reference,

@@ -13,13 +13,16 @@ from ..problem import Evaluation, Status
 class StudyProgress:
     """Counts every design told to the driver (``update`` is the evaluator's ``on_result``).
 
-    ``best`` shows, per objective, the lowest value among feasible evaluations so far (at
-    most the first two objectives, to keep the line short).
+    ``best`` shows, per objective, the lowest value among feasible evaluations so far: of the
+    ``shown`` objectives (default: all; a single-objective driver's one), at most two, to keep
+    the line short.
     """
 
     def __init__(self, *, name: str, total: int | None, initial: int, objectives: Sequence[str],
-                 seen: Iterable[Evaluation] = (), enabled: bool = True):
-        self.objectives = tuple(objectives)[:2]
+                 shown: Sequence[str] | None = None, seen: Iterable[Evaluation] = (), enabled: bool = True):
+        names = tuple(objectives)
+        self.objectives = tuple(shown if shown is not None else names)[:2]
+        self.indices = [names.index(o) for o in self.objectives]
         self.best = [math.inf] * len(self.objectives)
         self.hits = self.failures = self.simulated = 0
         for evaluation in seen:
@@ -41,7 +44,7 @@ class StudyProgress:
 
     def _track_best(self, evaluation: Evaluation) -> None:
         if evaluation.feasible:
-            self.best = [min(b, f) for b, f in zip(self.best, evaluation.objectives)]
+            self.best = [min(b, evaluation.objectives[i]) for b, i in zip(self.best, self.indices)]
 
     def _postfix(self) -> str:
         best = " ".join(f"{n}={b:.4g}" for n, b in zip(self.objectives, self.best) if math.isfinite(b))
