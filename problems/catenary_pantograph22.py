@@ -161,13 +161,18 @@ class CatenaryPantograph22(Problem):
 
     def _run(self, x, speed_kmh: float):
         """(catenary, pantograph, result, number of simulations) of design ``x`` at ``speed_kmh``."""
+
+        def run(uplift):
+            catenary, pantograph, scenario = self.models(x, speed_kmh, uplift=uplift)
+            return catenary, pantograph, simulate(catenary, pantograph, scenario)
+
         if self.uplift != "target":
-            catenary, pantograph, scenario = self.models(x, speed_kmh)
-            return catenary, pantograph, simulate(catenary, pantograph, scenario), 1
-        result, uplift, n_runs = run_on_target(lambda f0: simulate(*self.models(x, speed_kmh, uplift=f0)),
-                                               lambda r: r.pantographs[0].stats.mean, target_mean_force(speed_kmh))
-        catenary, pantograph, _ = self.models(x, speed_kmh, uplift=uplift)
-        return catenary, pantograph, result, n_runs
+            return (*run(None), 1)
+        def mean(run_):
+            return run_[2].pantographs[0].stats.mean
+
+        last, _, n_runs = run_on_target(run, mean, target_mean_force(speed_kmh))
+        return (*last, n_runs)
 
     def _evaluate(self, x) -> Outcome:
         f_d = sigma = 0.0
