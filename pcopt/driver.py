@@ -136,6 +136,11 @@ def minimised_objectives(objectives: Sequence[str], driver_settings: Mapping[str
     return (named,) if isinstance(named, str) and named in objectives else tuple(objectives)
 
 
+def minimised_in(record) -> tuple[str, ...]:
+    """:func:`minimised_objectives` of a stored study (a :class:`pcopt.store.StudyRecord`)."""
+    return minimised_objectives(record.objectives, dict(record.spec.get("driver", {})))
+
+
 # -- registry -------------------------------------------------------------------------
 BUILTIN_DRIVERS = {
     "nsga2": "pcopt.solvers.nsga2:NSGA2Driver",

@@ -76,7 +76,6 @@ class KillResumeRun:
     before: dict  # key -> Evaluation stored when killed
     checkpoint_round: int  # the round of the checkpoint stored when killed
     after: dict  # key -> Evaluation after the resume
-    reference: dict  # key -> Evaluation of the uninterrupted run
     resume_stdout: str
     checkpoint: object  # the resumed study's final checkpoint
     reference_checkpoint: object  # the uninterrupted study's final checkpoint
@@ -121,6 +120,5 @@ def kill_and_resume(tmp_path: Path, *, killed: Path, reference: Path, study: str
     assert set(after) == set(reference_evaluations)  # the same designs as the uninterrupted run
     assert len(after) - len(before) == len(started2)  # the resume simulated exactly what was missing
     assert front.shape == front_ref.shape and (front == front_ref).all()
-    return KillResumeRun(before=before, checkpoint_round=checkpoint.round, after=after,
-                         reference=reference_evaluations, resume_stdout=out, checkpoint=final,
-                         reference_checkpoint=final_ref)
+    return KillResumeRun(before=before, checkpoint_round=checkpoint.round, after=after, resume_stdout=out,
+                         checkpoint=final, reference_checkpoint=final_ref)

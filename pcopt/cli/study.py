@@ -71,11 +71,13 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def study_json(store, name: str) -> dict:
-    """One study as in ``pcopt show --json``."""
+def study_json(store, name: str, frame) -> dict:
+    """One study as in ``pcopt show --json``; ``frame``: its :meth:`evaluations_frame`."""
+    from ..store.frames import pareto_frame
+
     record = store.study(name)
     summary = store.summary(name)
-    front = store.pareto_frame(name)
+    front = pareto_frame(frame, record.objectives)
     status = record.status
     if status == "running" and not store.writer_active(name):
         status = "interrupted"
@@ -87,14 +89,13 @@ def study_json(store, name: str) -> dict:
             "pareto": pareto}
 
 
-def best_of(store, name: str):
-    """The best feasible design of a study whose driver minimised one objective, else None."""
-    from ..driver import minimised_objectives
+def best_of(record, frame):
+    """The best feasible design of a study (``frame``: its evaluations) whose driver minimised
+    one objective, else None."""
+    from ..driver import minimised_in
     from ..study.loop import best_design
 
-    record = store.study(name)
-    minimised = minimised_objectives(record.objectives, dict(record.spec.get("driver", {})))
-    return best_design(store.evaluations_frame(name), minimised[0]) if len(minimised) == 1 else None
+    return best_design(frame, minimised_in(record))
 
 
 def run_show(args: argparse.Namespace) -> int:
@@ -104,8 +105,9 @@ def run_show(args: argparse.Namespace) -> int:
             if args.study not in names:
                 raise InputError(field="--study", source=args.store, reason=f"no study {args.study!r}; studies: {names}")
             names = [args.study]
-        studies = [study_json(store, n) for n in names]
-        best = {} if args.json else {n: best_of(store, n) for n in names}  # the JSON keeps its documented shape
+        frames = {n: store.evaluations_frame(n) for n in names}
+        studies = [study_json(store, n, frames[n]) for n in names]
+        best = {n: best_of(store.study(n), frames[n]) for n in names}  # text only: the JSON shape is documented
     if args.json:
         print(json.dumps({"studies": studies}))
         return 0

@@ -35,9 +35,9 @@ class StudyData:
     def driven_objectives(self) -> tuple[str, ...]:
         """What the driver minimised: the one objective named by ``[driver] objective`` (PSSA, BO on
         one objective of several), else every objective."""
-        from ..driver import minimised_objectives
+        from ..driver import minimised_in
 
-        return minimised_objectives(self.objectives, dict(self.record.spec.get("driver", {})))
+        return minimised_in(self.record)
 
 
 def open_existing(path: str | os.PathLike):

@@ -34,11 +34,13 @@ class BestDesign:
     evaluation: int  # its place in the study's evaluation order, from 1
 
 
-def best_design(frame: pd.DataFrame, objective: str) -> BestDesign | None:
-    """The feasible row of ``frame`` (evaluation order) with the lowest ``objective``; None if none is feasible."""
+def best_design(frame: pd.DataFrame, minimised: tuple[str, ...]) -> BestDesign | None:
+    """The feasible row of ``frame`` (evaluation order) with the lowest value of the one objective
+    the driver minimised; None when it minimised several or none is feasible."""
     feasible = frame[frame["feasible"].astype(bool)] if len(frame) else frame
-    if feasible.empty:
+    if len(minimised) != 1 or feasible.empty:
         return None
+    objective = minimised[0]
     label = feasible[objective].idxmin()
     return BestDesign(key=str(frame.at[label, "key"]), objective=objective, value=float(frame.at[label, objective]),
                       evaluation=int(frame.index.get_loc(label)) + 1)
@@ -59,7 +61,6 @@ class StudyResult:
     run_s: float  # s, this run
     elapsed_s: float  # s, all runs of the study
     status: str
-    minimised: tuple[str, ...] = ()  # what the driver minimised (one of the objectives, or all of them)
     best: BestDesign | None = None  # with one minimised objective: the best feasible design
 
 
@@ -106,8 +107,7 @@ def run_study(spec: StudySpec, *, store: Store | None = None, progress: bool = T
         return StudyResult(name=name, store=store.location, objectives=objectives,
                            summary=store.summary(name), front=pareto_frame(frame, objectives), reference=reference,
                            simulated_now=bar.simulated, cached_now=bar.hits, run_s=run_s,
-                           elapsed_s=record.elapsed_s + run_s, status=FINISHED, minimised=minimised,
-                           best=best_design(frame, minimised[0]) if len(minimised) == 1 else None)
+                           elapsed_s=record.elapsed_s + run_s, status=FINISHED, best=best_design(frame, minimised))
     finally:
         if own_store:
             store.close()
