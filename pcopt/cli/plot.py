@@ -86,20 +86,25 @@ def run_pareto(args: argparse.Namespace) -> int:
     return _done(path)
 
 
-def run_design(args: argparse.Namespace) -> int:
+def _chosen_design(args: argparse.Namespace):
+    """(study, choice, x, the benchmark's x or None) of ``--design`` in ``--study`` of STORE."""
     from ..plots import sources
-    from ..plots.design import plot_design
 
-    path = _output(args)
     with sources.open_existing(args.store) as store:
         study = sources.load_study(store, args.study)
         choice = _choose(sources, study, args.design)
-        key = choice.key
-        designs = {choice.label: sources.design_x(study, key)}
-        reference = sources.reference_x(study)
-        if reference is not None:
-            designs["benchmark"] = reference
-        plot_design(study.variables, designs, path, title=f"study {study.name}: design {key[:12]}")
+        return study, choice, sources.design_x(study, choice.key), sources.reference_x(study)
+
+
+def run_design(args: argparse.Namespace) -> int:
+    from ..plots.design import plot_design
+
+    path = _output(args)
+    study, choice, x, reference = _chosen_design(args)
+    designs = {choice.label: x}
+    if reference is not None:
+        designs["benchmark"] = reference
+    plot_design(study.variables, designs, path, title=f"study {study.name}: design {choice.key[:12]}")
     return _done(path)
 
 
@@ -126,11 +131,7 @@ def run_force(args: argparse.Namespace) -> int:
     from ..plots.force import plot_force_comparison
 
     path = _output(args)
-    with sources.open_existing(args.store) as store:
-        study = sources.load_study(store, args.study)
-        choice = _choose(sources, study, args.design)
-        x = sources.design_x(study, choice.key)
-        reference = sources.reference_x(study)
+    study, choice, x, reference = _chosen_design(args)
     problem = sources.make_study_problem(study)
     speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
     results = {choice.label: sources.simulate_design(problem, x, speed)}
