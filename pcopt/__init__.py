@@ -8,6 +8,10 @@ SIMULATOR_VERSION = "1"
 
 __all__ = ["__version__", "SIMULATOR_VERSION", "simulate"]
 
+from ._layout import map_checkout_plugins as _map_checkout_plugins
+
+_map_checkout_plugins()  # a source checkout: pcopt.problems / pcopt.solvers from the top-level folders
+
 
 def simulate(catenary, pantograph, scenario):
     """Run one simulation; see :func:`pcopt.simulator.simulate`."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._layout import folder
 from ..errors import InputError
 from .loop import StudyResult, run_study
 from .report import format_report, front_table
@@ -19,7 +20,7 @@ from .spec import StudySpec, apply_override, load_study, parse_study
 __all__ = ["StudySpec", "StudyResult", "load_study", "parse_study", "apply_override", "run_study", "format_report",
            "front_table", "resolve_study_file", "shipped_studies", "STUDIES_DIR"]
 
-STUDIES_DIR = Path(__file__).resolve().parent.parent / "studies"  # pcopt/studies (studies/ in the repository)
+STUDIES_DIR = folder("studies")  # pcopt/studies in a wheel, studies/ in a checkout
 
 
 def shipped_studies() -> list[str]:
