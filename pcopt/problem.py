@@ -163,6 +163,7 @@ class Problem(ABC):
 # -- registry ---------------------------------------------------------------------------
 BUILTIN_PROBLEMS = {
     "catenary_pantograph22": "pcopt.problems.catenary_pantograph22:CatenaryPantograph22",
+    "model": "pcopt.problems.model_problem:ModelProblem",
     "zdt1": "pcopt.problems.analytic:ZDT1",
     "bnh": "pcopt.problems.analytic:BNH",
     "rastrigin": "pcopt.problems.analytic:Rastrigin",

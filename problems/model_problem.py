@@ -1,0 +1,140 @@
+"""The generic ``model`` problem: any numeric model field a variable, any catalogued measure an
+objective or a constraint, evaluated over a product of scenarios (settings: :mod:`model_settings`).
+
+A design sets each variable's dotted model path (``catenary.contact_wire.tension``,
+``pantograph.stages.head.mass``) on the named catenary and pantograph; every scenario (speed x
+pantograph set x each ``vary`` axis of model overrides) is one simulation (with ``uplift =
+"target"``, up to four: the static uplift is tuned until the leading pantograph's mean lands in
+[F_target - 0.5 N, F_target], the rule of :mod:`cp22_uplift`). Objectives and constraints are
+measures of :mod:`pcopt.measures` aggregated over the scenarios they select (mean, max, min or a
+weighted sum); a constraint ``upper = u`` is g = value - u, ``lower = l`` is g = l - value
+(g <= 0 feasible; "any" pantograph takes the worst one for the bound: the largest for an upper,
+the smallest for a lower bound, the largest for an objective). A failed scenario fails the design
+with its reason.
+
+Metrics per scenario tag and pantograph (1 = leading): ``<stat>_<tag>_p<i>`` for mean, std, max,
+min, stat_max, stat_min, contact_loss_pct; ``uplift_mm_<tag>``; in target mode
+``static_uplift_<tag>`` and ``runs_<tag>``.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from pcopt import SIMULATOR_VERSION, measures
+from pcopt.model import Scenario
+from pcopt.model.paths import replace_at, value_at
+from pcopt.problem import Constraint, Objective, Outcome, Problem, Variable
+from pcopt.simulator import simulate
+from pcopt.standards import target_mean_force
+
+from .cp22_uplift import run_on_target
+from .model_settings import (UPLIFT_MODES, err, known_keys_check, load_model, number, parse_measures,
+                             parse_scenarios, parse_variables)
+
+
+class ModelProblem(Problem):
+    name = "model"
+    simulator_version = f"{SIMULATOR_VERSION}/model-1"
+
+    def __init__(self, *, settings=None):
+        super().__init__(settings=settings)
+        s = self.settings
+        known_keys_check(s)
+        self.catenary = load_model("catenary", s.get("catenary", "benchmark"))
+        self.pantograph = load_model("pantograph", s.get("pantograph", "benchmark"))
+        self.uplift = s.get("uplift", "model")
+        if self.uplift not in UPLIFT_MODES:
+            raise err("uplift", f"must be one of {list(UPLIFT_MODES)} (got {self.uplift!r})")
+        self.filter_hz = number(s.get("filter_hz", 20.0), "filter_hz")
+        if not 0 < self.filter_hz <= 200:
+            raise err("filter_hz", f"must be in (0, 200] Hz (got {self.filter_hz:g})")
+        spans = s.get("analysis_spans")
+        self.analysis_spans = tuple(spans) if spans is not None else None
+        self.path_variables = parse_variables(s.get("variables"), self.catenary, self.pantograph)
+        if self.uplift == "target" and any(v.path == "pantograph.static_uplift" for v in self.path_variables):
+            raise err("variables.pantograph.static_uplift", "cannot be a variable with uplift = \"target\"")
+        self.scenarios = parse_scenarios(s.get("scenarios"), self.catenary, self.pantograph)
+        self.objective_specs = parse_measures(s.get("objectives"), "objectives", self.scenarios)
+        self.constraint_specs = parse_measures(s.get("constraints"), "constraints", self.scenarios)
+        self.variables = tuple(Variable(name=v.path, lower=v.lower, upper=v.upper, resolution=v.resolution)
+                               for v in self.path_variables)
+        self.objectives = tuple(Objective(name=m.name, unit=measures.definition(m.measure).unit)
+                                for m in self.objective_specs)
+        self.constraints = tuple(Constraint(name=f"{m.name}_{side}", unit=measures.definition(m.measure).unit)
+                                 for m in self.constraint_specs for side, bound in (("upper", m.upper), ("lower", m.lower))
+                                 if bound is not None)
+        try:  # every scenario's scenario settings are valid now, not at the first evaluation
+            for point in self.scenarios:
+                self._scenario(point).spans_analysed(self.catenary.n_spans)
+        except Exception as exc:  # InputError: re-addressed to the study file's keys
+            raise err("scenarios", str(exc)) from None
+
+    # -- the design -> models mapping ----------------------------------------------------------
+    def reference_design(self):
+        """The model's own values of the variables (the nominal design), if inside the bounds."""
+        models = {"catenary": self.catenary, "pantograph": self.pantograph}
+        x = tuple(value_at(models[v.path.split(".")[0]], v.path) for v in self.path_variables)
+        inside = all(v.lower <= xi <= v.upper for v, xi in zip(self.path_variables, x))
+        return x if inside else None
+
+    def models(self, x, point):
+        """(catenary, pantograph) of design ``x`` in scenario ``point`` (its overrides applied last)."""
+        models = {"catenary": self.catenary, "pantograph": self.pantograph}
+        for path, value in [(v.path, float(xi)) for v, xi in zip(self.path_variables, x)] + list(point.overrides):
+            root = path.split(".")[0]
+            models[root] = replace_at(models[root], path, value)
+        return models["catenary"], models["pantograph"]
+
+    def _scenario(self, point) -> Scenario:
+        return Scenario.at_kmh(point.speed_kmh, n_pantographs=point.n_pantographs, pantograph_spacing=point.spacing_m,
+                               filter_cutoff=self.filter_hz, analysis_spans=self.analysis_spans)
+
+    # -- one scenario, then the whole design -----------------------------------------------------
+    def run_scenario(self, x, point):
+        """(result, static uplift used, number of simulations) of design ``x`` in scenario ``point``."""
+        catenary, pantograph = self.models(x, point)
+        scenario = self._scenario(point)
+
+        def run(uplift):
+            return simulate(catenary, dataclasses.replace(pantograph, static_uplift=uplift), scenario)
+
+        if self.uplift == "model":
+            return run(pantograph.static_uplift), pantograph.static_uplift, 1
+        result, uplift, n_runs = run_on_target(run, lambda r: r.pantographs[0].stats.mean,
+                                               target_mean_force(point.speed_kmh))
+        return result, uplift, n_runs
+
+    def _aggregate(self, spec, results, worst: str) -> float:
+        values = [measures.select(r, spec.measure, spec.pantograph, spec.window, worst=worst)
+                  for point, (r, _, _) in zip(self.scenarios, results)
+                  if spec.speeds_kmh is None or point.speed_kmh in spec.speeds_kmh]
+        if spec.aggregate == "max":
+            return max(values)
+        if spec.aggregate == "min":
+            return min(values)
+        if spec.aggregate == "weighted":
+            return float(np.dot(spec.weights, values))
+        return float(np.mean(values))
+
+    def combine(self, results) -> Outcome:
+        """Objectives, constraints and metrics from the scenarios' (result, uplift, runs), in scenario order."""
+        objectives = [self._aggregate(m, results, "max") for m in self.objective_specs]
+        constraints = []
+        for m in self.constraint_specs:
+            if m.upper is not None:
+                constraints.append(self._aggregate(m, results, "max") - m.upper)
+            if m.lower is not None:
+                constraints.append(m.lower - self._aggregate(m, results, "min"))
+        metrics: dict[str, float] = {}
+        for point, (result, uplift, n_runs) in zip(self.scenarios, results):
+            for p, pan in enumerate(result.pantographs):
+                metrics.update({f"{k}_{point.tag}_p{p + 1}": v for k, v in pan.stats.as_dict().items()})
+            metrics[f"uplift_mm_{point.tag}"] = 1000.0 * result.max_uplift
+            if self.uplift == "target":
+                metrics.update({f"static_uplift_{point.tag}": uplift, f"runs_{point.tag}": float(n_runs)})
+        return Outcome(objectives=objectives, constraints=constraints, metrics=metrics)
+
+    def _evaluate(self, x) -> Outcome:
+        return self.combine([self.run_scenario(x, point) for point in self.scenarios])

@@ -1,0 +1,100 @@
+"""The generic ``model`` problem: dotted model paths, the measure catalogue, scenarios."""
+from __future__ import annotations
+
+import pytest
+
+from pcopt.errors import InputError
+from pcopt.model import builtin_catenary, builtin_pantograph
+from pcopt.model.paths import numeric_paths, replace_at, value_at
+from pcopt.problem import make_problem
+
+CP22_NAMES = {"T_cw": "catenary.contact_wire.tension", "T_mw": "catenary.messenger_wire.tension",
+              "F_static": "pantograph.static_uplift", "m_head": "pantograph.stages.head.mass",
+              "c_head": "pantograph.stages.head.damping", "k_frame": "pantograph.stages.frame.stiffness"}
+CP22_BOUNDS = {"T_cw": [16e3, 35e3], "T_mw": [10e3, 22e3], "F_static": [60.0, 140.0], "m_head": [3.0, 11.0],
+               "k_frame": [80.0, 240.0], "c_head": [20.0, 70.0]}
+RESOLUTION = {"T_cw": 10.0, "T_mw": 10.0, "F_static": 0.1, "m_head": 0.01, "k_frame": 1.0, "c_head": 0.1}
+
+
+def model_settings(**extra):
+    settings = {"catenary": "benchmark", "pantograph": "benchmark",
+                "variables": {CP22_NAMES[n]: {"bounds": CP22_BOUNDS[n], "resolution": RESOLUTION[n]} for n in CP22_NAMES},
+                "scenarios": {"speeds_kmh": [160]},
+                "objectives": [{"measure": "F_d"}, {"measure": "std"}]}
+    settings.update(extra)
+    return settings
+
+
+def test_paths_list_set_and_read_model_fields():
+    pantograph = builtin_pantograph("benchmark")
+    paths = numeric_paths("pantograph", pantograph)
+    assert "pantograph.stages.head.mass" in paths and "pantograph.static_uplift" in paths
+    lighter = replace_at(pantograph, "pantograph.stages.head.mass", 3.0)
+    assert lighter.stages[-1].mass == 3.0 and pantograph.stages[-1].mass == 7.5
+    catenary = builtin_catenary("benchmark")
+    assert value_at(catenary, "catenary.dropper_lengths[2]") == pytest.approx(0.810)
+    assert replace_at(catenary, "catenary.dropper_lengths[2]", 0.8).dropper_lengths[2] == 0.8
+
+
+def test_unknown_path_names_the_nearest_and_bad_values_name_the_path():
+    catenary = builtin_catenary("benchmark")
+    with pytest.raises(InputError, match=r"catenary.contact_wire.tensoin: .*nearest: catenary.contact_wire.tension"):
+        replace_at(catenary, "catenary.contact_wire.tensoin", 1.0)
+    with pytest.raises(InputError, match=r"^catenary.contact_wire.tension: must be > 0"):
+        replace_at(catenary, "catenary.contact_wire.tension", -1.0)
+    with pytest.raises(InputError, match=r"problem.variables.pantograph.stages.hed.mass: .*nearest: "
+                                         r"pantograph.stages.head.mass"):
+        make_problem("model", model_settings(variables={"pantograph.stages.hed.mass": [3, 9]}))
+
+
+def test_unknown_measure_and_bad_settings_are_one_line_errors():
+    with pytest.raises(InputError, match=r"problem.objectives\[0\].measure: unknown measure 'sigma'"):
+        make_problem("model", model_settings(objectives=[{"measure": "sigma"}]))
+    with pytest.raises(InputError, match=r"problem.constraints\[0\]: a constraint needs upper"):
+        make_problem("model", model_settings(constraints=[{"measure": "max"}]))
+    with pytest.raises(InputError, match=r"problem.objectives\[0\].pantograph"):
+        make_problem("model", model_settings(objectives=[{"measure": "std", "pantograph": 3}]))
+    with pytest.raises(InputError, match=r"problem.variables.catenary.contact_wire.tension: bound -1 is not accepted"):
+        make_problem("model", model_settings(variables={"catenary.contact_wire.tension": [-1, 3e4]}))
+
+
+def test_scenarios_are_the_product_of_speeds_sets_and_axes():
+    settings = model_settings(scenarios={"speeds_kmh": [120, 160], "pantographs": [[1, 200.0], [2, 200.0]],
+                                         "vary": [{"name": "eta", "values": [{"catenary.tension_efficiency": 0.95},
+                                                                             {"catenary.tension_efficiency": 1.05}]}]})
+    problem = make_problem("model", settings)
+    assert len(problem.scenarios) == 8
+    assert problem.scenarios[0].tag == "120kmh_1x200m_eta0"
+    assert problem.scenarios[-1].overrides == (("catenary.tension_efficiency", 1.05),)
+
+
+def test_model_study_reproduces_catenary_pantograph22():
+    """Variables of catenary_pantograph22 that are model fields (not the derived dropper geometry):
+    the same design gives the same objectives through either problem."""
+    cp22 = make_problem("catenary_pantograph22", {"speeds_kmh": [160], "variables": list(CP22_NAMES)})
+    generic = make_problem("model", model_settings())
+    assert [v.name for v in cp22.variables] == list(CP22_NAMES)
+    assert generic.reference_design() == pytest.approx(cp22.reference_design())
+    x = (30e3, 14e3, 110.0, 4.0, 60.0, 120.0)
+    a, b = cp22.evaluate(x), generic.evaluate(x)
+    assert a.status.value == b.status.value == "ok"
+    assert b.objectives == pytest.approx(a.objectives, rel=1e-12)
+    assert b.metrics["uplift_mm_160kmh"] == pytest.approx(a.metrics["uplift_mm_160kmh"], rel=1e-12)
+
+
+def test_pantograph_selectors_and_aggregates_over_scenarios():
+    settings = model_settings(
+        variables={"pantograph.stages.head.mass": [3.0, 11.0]},
+        scenarios={"speeds_kmh": [120], "pantographs": [[2, 110.0]]},
+        objectives=[{"measure": "std", "pantograph": "leading"}, {"measure": "std", "pantograph": "trailing"},
+                    {"measure": "std", "pantograph": "any"}],
+        constraints=[{"measure": "min", "pantograph": "any", "lower": 0.0},
+                     {"measure": "max", "pantograph": "any", "upper": 350.0}])
+    problem = make_problem("model", settings)
+    ev = problem.evaluate(problem.reference_design())
+    lead, trail, worst = ev.objectives
+    assert lead == pytest.approx(ev.metrics["std_120kmh_p1"]) and trail == pytest.approx(ev.metrics["std_120kmh_p2"])
+    assert lead != pytest.approx(trail, rel=1e-3)
+    assert worst == max(lead, trail)
+    assert ev.constraints[0] == pytest.approx(-min(ev.metrics["min_120kmh_p1"], ev.metrics["min_120kmh_p2"]))
+    assert ev.constraints[1] == pytest.approx(max(ev.metrics["max_120kmh_p1"], ev.metrics["max_120kmh_p2"]) - 350.0)
