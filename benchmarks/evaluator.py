@@ -23,8 +23,10 @@ import time
 
 import numpy as np
 
-from pcopt.evaluator import Evaluator, problem_id
-from pcopt.problem import Evaluation, make_problem
+from pcopt.evaluator import Evaluator
+from pcopt.keys import problem_id
+from pcopt.evaluation import Evaluation
+from pcopt.problem import make_problem
 from pcopt.store import MemoryStore, SQLiteStore, StudyRecord
 
 SETTINGS = {"speeds_kmh": [160]}

@@ -16,7 +16,8 @@ from typing import Any, ClassVar, Mapping, Sequence
 import numpy as np
 
 from .errors import InputError
-from .problem import Evaluation, Problem
+from .evaluation import Evaluation
+from .problem import Problem
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -137,8 +138,10 @@ def minimised_objectives(objectives: Sequence[str], driver_settings: Mapping[str
 
 
 def minimised_in(record) -> tuple[str, ...]:
-    """:func:`minimised_objectives` of a stored study (a :class:`pcopt.store.StudyRecord`)."""
-    return minimised_objectives(record.objectives, dict(record.spec.get("driver", {})))
+    """What a stored study's driver minimised: :func:`pcopt.study.stored.minimised` (kept here for callers)."""
+    from .study.stored import minimised
+
+    return minimised(record)
 
 
 # -- registry -------------------------------------------------------------------------

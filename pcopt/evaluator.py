@@ -2,11 +2,8 @@
 
 It is the only caller of :meth:`Problem.evaluate` and the only writer of evaluations.
 
-* ``problem_id`` = sha256 of canonical JSON ``{"problem": name, "settings": settings,
-  "simulator": simulator_version}`` (keys sorted, ints written as floats so that ``160`` and
-  ``160.0`` are one setting); ``key`` = sha256 of ``problem_id`` + canonical JSON of x snapped to
-  the variables' resolutions. Changing the physics bumps the simulator version: old results
-  are then never reused.
+* Keys: :mod:`pcopt.keys` (``problem_id`` of name, settings and simulator version;
+  ``evaluation_key`` of the problem id and the snapped design).
 * A batch: snap, key, look every key up in the store (one query); hits are linked to the study
   as cached; each distinct missing key is simulated once (``jobs`` in parallel, joblib loky by
   default, or a dask.distributed cluster); every result is written to the store the moment it
@@ -18,49 +15,20 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import hashlib
-import json
 import time
 import traceback
-from typing import Any, Callable, Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
 from .errors import PcoptError
-from .problem import Evaluation, Problem
+from .evaluation import Evaluation
+from .keys import canonical_json, evaluation_key, problem_id  # noqa: F401  (canonical_json: re-exported)
+from .problem import Problem
 from .store import Link, Store
 
 BACKENDS = ("loky", "dask")
 ResultCallback = Callable[[Evaluation, str], None]  # (evaluation, "simulated" | "cached" | "duplicate")
-
-
-def _canonical(value: Any) -> Any:
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return value
-    if isinstance(value, (int, float, np.integer, np.floating)):
-        return float(value)
-    if isinstance(value, dict):
-        return {str(k): _canonical(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_canonical(v) for v in value]
-    return str(value)  # TOML dates and times
-
-
-def canonical_json(value: Any) -> str:
-    """Deterministic JSON of settings-like values (sorted keys, numbers as floats, repr-exact)."""
-    return json.dumps(_canonical(value), sort_keys=True, separators=(",", ":"))
-
-
-def problem_id(problem: Problem) -> str:
-    """Identity of a problem: name, settings and simulator version."""
-    text = canonical_json({"problem": problem.name, "settings": problem.settings,
-                           "simulator": problem.simulator_version})
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def evaluation_key(pid: str, x_snapped: Sequence[float]) -> str:
-    """Key of the snapped design ``x_snapped`` of the problem ``pid``."""
-    return hashlib.sha256((pid + canonical_json(list(x_snapped))).encode()).hexdigest()
 
 
 def evaluate_safely(problem: Problem, x: tuple[float, ...], key: str) -> Evaluation:

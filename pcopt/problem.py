@@ -1,4 +1,4 @@
-"""Problem plug-ins: variables, objectives, constraints and the frozen :class:`Evaluation`.
+"""Problem plug-ins: the :class:`Problem` base and the registry of problem names.
 
 A problem turns a design vector into objectives and constraints (g <= 0 is feasible). It
 never caches, parallelises or stores: the :mod:`pcopt.evaluator` does that. Subclasses fill
@@ -6,99 +6,39 @@ never caches, parallelises or stores: the :mod:`pcopt.evaluator` does that. Subc
 """
 from __future__ import annotations
 
-import enum
 import importlib
 import math
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
-from typing import Any, ClassVar, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
 from .errors import InputError, PcoptError, require
+# the value types live in a ground module; re-exported here for plug-ins written against pcopt.problem
+from .evaluation import Constraint, Evaluation, Objective, Outcome, Status, Variable
 
+if TYPE_CHECKING:  # the simulator (numba) is imported only by a problem that simulates
+    from .model import Catenary, Pantograph, Scenario
+    from .results import SimulationResult
+    from .standards import MeanForceWindow
 
-@dataclass(frozen=True, kw_only=True)
-class Variable:
-    """A design variable with bounds, unit and resolution (the step below which designs are equal)."""
-
-    name: str
-    lower: float
-    upper: float
-    unit: str = ""
-    resolution: float = 1e-9
-
-    def __post_init__(self) -> None:
-        require(math.isfinite(self.lower) and math.isfinite(self.upper), field=self.name, reason="bounds must be finite")
-        require(self.lower < self.upper, field=self.name,
-                reason=f"lower bound {self.lower} must be below upper bound {self.upper}")
-        require(math.isfinite(self.resolution) and self.resolution > 0, field=f"{self.name}.resolution",
-                reason=f"must be > 0 (got {self.resolution})")
-
-    def snap(self, value: float) -> float:
-        """``value`` clipped to the bounds and rounded to the resolution grid anchored at ``lower``."""
-        clipped = min(max(float(value), self.lower), self.upper)
-        steps = round((clipped - self.lower) / self.resolution)
-        digits = max(0, -math.floor(math.log10(self.resolution))) + 3  # drop float noise, keep the grid
-        return float(min(round(self.lower + steps * self.resolution, digits), self.upper))
-
-
-@dataclass(frozen=True, kw_only=True)
-class Objective:
-    """A minimised objective."""
-
-    name: str
-    unit: str = ""
-
-
-@dataclass(frozen=True, kw_only=True)
-class Constraint:
-    """An inequality constraint g(x) <= 0."""
-
-    name: str
-    unit: str = ""
-    description: str = ""
-
-
-class Status(str, enum.Enum):
-    """Outcome of one evaluation. Failures are data, not crashes."""
-
-    OK = "ok"
-    FAILED = "failed"
-
-
-@dataclass(frozen=True, kw_only=True)
-class Evaluation:
-    """One evaluated design. ``key`` is set by the evaluator (empty when evaluated directly)."""
-
-    x: tuple[float, ...]
-    objectives: tuple[float, ...]  # inf when failed
-    constraints: tuple[float, ...]  # inf when failed
-    metrics: Mapping[str, float] = field(default_factory=dict)
-    status: Status = Status.OK
-    error: str | None = None
-    wall_s: float = 0.0
-    key: str = ""
-
-    @property
-    def feasible(self) -> bool:
-        return self.status is Status.OK and all(g <= 0.0 for g in self.constraints)
-
-
-@dataclass(frozen=True, kw_only=True)
-class Outcome:
-    """What ``Problem._evaluate`` returns: objective and constraint values and free-form metrics."""
-
-    objectives: Sequence[float]
-    constraints: Sequence[float] = ()
-    metrics: Mapping[str, float] = field(default_factory=dict)
+__all__ = ["Problem", "Variable", "Objective", "Constraint", "Status", "Evaluation", "Outcome", "BUILTIN_PROBLEMS",
+           "problem_class", "make_problem"]
 
 
 class Problem(ABC):
     """Base of all problems. Subclasses set ``name`` and ``simulator_version``, build their
     ``variables``, ``objectives`` and ``constraints`` in ``__init__`` from validated settings,
-    and implement ``_evaluate``."""
+    and implement ``_evaluate``.
+
+    A problem that simulates each design with the pantograph-catenary simulator also sets
+    ``speeds_kmh`` (and ``window`` if its constraints hold the mean force to an EN 50367 window)
+    and fills :meth:`models`; the figures and the notebook re-simulate stored designs through
+    :meth:`resimulate` (the run the evaluation stored) and :meth:`simulate` (any speed). When the
+    models of an evaluation depend on more than ``x`` (a quantity tuned during the evaluation),
+    the problem overrides :meth:`evaluated_models` to rebuild them from the stored metrics.
+    """
 
     name: ClassVar[str]
     simulator_version: ClassVar[str] = "none"
@@ -106,6 +46,8 @@ class Problem(ABC):
     variables: tuple[Variable, ...]
     objectives: tuple[Objective, ...]
     constraints: tuple[Constraint, ...] = ()
+    speeds_kmh: tuple[float, ...] = ()  # km/h: the speeds each design is simulated at; () when it is not simulated
+    window: MeanForceWindow | None = None  # the EN 50367 mean-force window of the constraints, if any
 
     def __init__(self, *, settings: Mapping[str, Any] | None = None):
         self.settings: dict[str, Any] = dict(settings or {})
@@ -153,6 +95,32 @@ class Problem(ABC):
         return Evaluation(x=tuple(float(v) for v in x), objectives=(math.inf,) * len(self.objectives),
                           constraints=(math.inf,) * len(self.constraints),
                           status=Status.FAILED, error=reason, wall_s=wall_s)
+
+    # -- simulation (problems that simulate a design at a speed) -------------------------
+    def models(self, x: Sequence[float], speed_kmh: float) -> tuple[Catenary, Pantograph, Scenario]:
+        """(catenary, pantograph, scenario) of design ``x`` at ``speed_kmh``, as the evaluation
+        builds them first. Default: the problem does not simulate (a :class:`PcoptError`)."""
+        raise PcoptError(f"problem {self.name!r} does not simulate at a speed: it has no contact force to plot")
+
+    def evaluated_models(self, evaluation: Evaluation, speed_kmh: float) -> tuple[Catenary, Pantograph, Scenario]:
+        """The models the evaluation ``evaluation`` (x and stored metrics) simulated last at
+        ``speed_kmh``, one of ``speeds_kmh``: what re-simulating it must run to reproduce its
+        metrics. Default: ``models(evaluation.x, speed_kmh)`` (models that depend on x only)."""
+        return self.models(evaluation.x, speed_kmh)
+
+    def resimulate(self, evaluation: Evaluation, speed_kmh: float) -> SimulationResult:
+        """The simulation of the stored ``evaluation`` at ``speed_kmh`` run again (one run of
+        :meth:`evaluated_models`; the simulator is deterministic, so its statistics are the stored ones)."""
+        from .simulator import simulate
+
+        return simulate(*self.evaluated_models(evaluation, float(speed_kmh)))
+
+    def simulate(self, x: Sequence[float], speed_kmh: float) -> SimulationResult:
+        """The last simulation an evaluation of ``x`` would run at ``speed_kmh`` (any speed: a
+        sweep). Default: one run of :meth:`models`."""
+        from .simulator import simulate
+
+        return simulate(*self.models(tuple(float(v) for v in x), float(speed_kmh)))
 
     # -- hook -------------------------------------------------------------------------
     @abstractmethod

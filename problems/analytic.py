@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from pcopt.errors import InputError
-from pcopt.problem import Constraint, Objective, Outcome, Problem, Variable
+from pcopt.evaluation import Constraint, Objective, Outcome, Variable
+from pcopt.problem import Problem
 
 
 def _int_setting(settings, name: str, default: int, low: int, high: int) -> int:

@@ -33,8 +33,9 @@ import numpy as np
 from pcopt import SIMULATOR_VERSION
 from pcopt.model import Scenario, builtin_catenary, builtin_pantograph, mirrored_droppers
 from pcopt.model.pantograph import PantographStage
-from pcopt.errors import InputError
-from pcopt.problem import Constraint, Objective, Outcome, Problem
+from pcopt.errors import InputError, PcoptError
+from pcopt.evaluation import Constraint, Objective, Outcome
+from pcopt.problem import Problem
 from pcopt.simulator import simulate
 from pcopt.standards import mean_force_window, target_mean_force
 
@@ -158,6 +159,22 @@ class CatenaryPantograph22(Problem):
             uplift = target_mean_force(speed_kmh)
         pantograph = dataclasses.replace(self.pantograph, stages=stages, static_uplift=uplift)
         return catenary, pantograph, Scenario.at_kmh(speed_kmh, filter_cutoff=self.filter_hz)
+
+    def evaluated_models(self, evaluation, speed_kmh: float):
+        """The models ``evaluation`` simulated last at ``speed_kmh``: in target mode with the static
+        uplift its tuning ended on (metric ``static_uplift_<speed>``), not F_target(v)."""
+        if self.uplift != "target":
+            return self.models(evaluation.x, speed_kmh)
+        name = f"static_uplift_{_tag(speed_kmh)}"
+        if name not in evaluation.metrics:
+            failed = f" (the evaluation failed: {evaluation.error})" if evaluation.error else ""
+            raise PcoptError(f"design {evaluation.key[:12] or evaluation.x} has no stored static uplift at "
+                             f"{speed_kmh:g} km/h (metric {name!r}){failed}")
+        return self.models(evaluation.x, speed_kmh, uplift=float(evaluation.metrics[name]))
+
+    def simulate(self, x, speed_kmh: float):
+        """The last run an evaluation of ``x`` makes at ``speed_kmh`` (target mode: after tuning the uplift)."""
+        return self._run(tuple(float(v) for v in x), float(speed_kmh))[2]
 
     def _run(self, x, speed_kmh: float):
         """(catenary, pantograph, result, number of simulations) of design ``x`` at ``speed_kmh``."""

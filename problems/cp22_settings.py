@@ -21,7 +21,7 @@ import math
 from typing import Any, Mapping
 
 from pcopt.errors import InputError
-from pcopt.problem import Variable
+from pcopt.evaluation import Variable
 
 # name: (benchmark value, default lower, default upper, unit, resolution)
 VARIABLES: dict[str, tuple[float, float, float, str, float]] = {

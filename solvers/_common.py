@@ -11,7 +11,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from pcopt.errors import InputError
-from pcopt.problem import Evaluation, Problem, Status
+from pcopt.evaluation import Evaluation, Status
+from pcopt.problem import Problem
 
 
 class UnitCube:

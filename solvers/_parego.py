@@ -13,16 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def non_dominated(F: np.ndarray) -> np.ndarray:
-    """Boolean mask of the rows of ``F`` no other row dominates (minimisation)."""
-    n = len(F)
-    mask = np.ones(n, dtype=bool)
-    for i in range(n):
-        if mask[i]:
-            dominated = np.all(F[i] <= F, axis=1) & np.any(F[i] < F, axis=1)
-            mask[dominated] = False
-    return mask
+from pcopt.pareto import non_dominated  # pcopt's one Pareto rule (equal points all kept)
 
 
 IDEAL_MARGIN = 0.05  # ideal point below the best value, as a fraction of the front's range

@@ -34,7 +34,7 @@ from threadpoolctl import threadpool_limits
 
 from pcopt.driver import Driver, Option
 from pcopt.errors import InputError
-from pcopt.problem import Status
+from pcopt.evaluation import Status
 
 from . import _acquisition, _parego, _surrogate
 from ._common import UnitCube, scalariser

@@ -20,7 +20,8 @@ import numpy as np
 
 from pcopt.driver import BUILTIN_DRIVERS, Driver, Option
 from pcopt.errors import InputError, SimulationError
-from pcopt.problem import BUILTIN_PROBLEMS, Outcome
+from pcopt.evaluation import Outcome
+from pcopt.problem import BUILTIN_PROBLEMS
 from pcopt.problems.analytic import ZDT1
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])

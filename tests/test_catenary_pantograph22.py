@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from pcopt.errors import InputError, SimulationError
-from pcopt.problem import Status, make_problem
+from pcopt.evaluation import Status
+from pcopt.problem import make_problem
 from pcopt.problems import catenary_pantograph22 as cp22
 from pcopt.problems.cp22_uplift import TARGET_TOLERANCE
 from pcopt.results import ContactForceStats, StaticShape

@@ -13,7 +13,8 @@ import pytest
 from pcopt.driver import make_driver
 from pcopt.errors import InputError
 from pcopt.evaluator import Evaluator
-from pcopt.problem import Status, make_problem
+from pcopt.evaluation import Status
+from pcopt.problem import make_problem
 from pcopt.store import MemoryStore
 
 SMALL = {

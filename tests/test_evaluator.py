@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pcopt.evaluator import Evaluator, evaluation_key, problem_id
-from pcopt.problem import Status, make_problem
+from pcopt.evaluator import Evaluator
+from pcopt.keys import evaluation_key, problem_id
+from pcopt.evaluation import Status
+from pcopt.problem import make_problem
 from pcopt.store import MemoryStore, SQLiteStore, StudyRecord
 
 HERE = Path(__file__).parent
@@ -50,7 +52,7 @@ def test_key_depends_on_problem_settings_simulator_and_snapped_x(monkeypatch):
 
 
 def test_int_and_float_settings_are_one_setting():
-    from pcopt.evaluator import canonical_json
+    from pcopt.keys import canonical_json
 
     assert canonical_json({"speeds": [160], "b": {"y": 1, "x": True}}) == canonical_json({"b": {"x": True, "y": 1.0}, "speeds": [160.0]})
 

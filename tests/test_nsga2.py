@@ -12,7 +12,8 @@ from pymoo.indicators.hv import HV
 
 from pcopt.driver import make_driver
 from pcopt.evaluator import Evaluator
-from pcopt.problem import Evaluation, Status, make_problem
+from pcopt.evaluation import Evaluation, Status
+from pcopt.problem import make_problem
 from pcopt.store import MemoryStore
 
 

@@ -99,7 +99,7 @@ def test_incremental_hypervolume_equals_pymoo_on_the_whole_set():
 # ------------------------------------------------------------------ figures from data
 
 def test_pareto_history_design_figures_from_synthetic_data(tmp_path):
-    from pcopt.problem import Variable
+    from pcopt.evaluation import Variable
 
     frame = synthetic_evaluations()
     fig = pareto.plot_pareto(frame, ["F_d", "sigma"], tmp_path / "pareto.png", reference={"F_d": 12.0, "sigma": 30.0})
@@ -129,10 +129,10 @@ def test_pareto_history_design_figures_from_synthetic_data(tmp_path):
 def test_history_follows_what_the_driver_minimised(driver, driven):
     from types import SimpleNamespace
 
-    from pcopt.plots.sources import StudyData
+    from pcopt.study.stored import StoredStudy
 
     record = SimpleNamespace(objectives=("F_d", "sigma"), spec={"driver": driver})
-    assert StudyData(name="s", record=record, frame=pd.DataFrame()).driven_objectives == driven
+    assert StoredStudy(name="s", record=record, frame=pd.DataFrame()).minimised == driven
 
 
 def test_speed_sweep_leaves_a_gap_for_a_failed_speed(tmp_path):

@@ -13,9 +13,9 @@ import uuid
 import numpy as np
 import pytest
 
-from pcopt.problem import Evaluation, Status, Variable
+from pcopt.evaluation import Evaluation, Status, Variable
 from pcopt.store import (FINISHED, Link, MemoryStore, SQLiteStore, StoreError, StudyLockedError, StudyRecord,
-                         open_store, pareto_mask)
+                         open_store)
 
 
 @pytest.fixture(params=["sqlite", "memory"])
@@ -193,19 +193,6 @@ def test_empty_frames_have_columns(store):
     with store.writer("s1"):
         store.create_study(record())
     assert "f1" in store.evaluations_frame("s1").columns and store.pareto_frame("s1").empty
-
-
-def test_pareto_mask_matches_brute_force():
-    rng = np.random.default_rng(3)
-    F = np.round(rng.random((300, 3)), 1)  # many ties and duplicates
-    mask = pareto_mask(F)
-    for i in range(len(F)):
-        dominated = np.any(np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1))
-        assert mask[i] <= (not dominated)
-    # exactly one representative of every distinct non-dominated vector
-    nd = {tuple(F[i]) for i in range(len(F))
-          if not np.any(np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1))}
-    assert sorted(map(tuple, F[mask])) == sorted(nd)
 
 
 # -- SQLite specifics ---------------------------------------------------------------------------

@@ -87,23 +87,25 @@ def run_pareto(args: argparse.Namespace) -> int:
 
 
 def _chosen_design(args: argparse.Namespace):
-    """(study, choice, x, the benchmark's x or None) of ``--design`` in ``--study`` of STORE."""
+    """(study, choice, its stored evaluation, the benchmark's stored evaluation or None) of
+    ``--design`` in ``--study`` of STORE."""
     from ..plots import sources
+    from ..study.stored import reference_evaluation
 
     with sources.open_existing(args.store) as store:
         study = sources.load_study(store, args.study)
         choice = _choose(sources, study, args.design)
-        return study, choice, sources.design_x(study, choice.key), sources.reference_x(study)
+        return study, choice, sources.design_evaluation(store, choice.key), reference_evaluation(store, study.record)
 
 
 def run_design(args: argparse.Namespace) -> int:
     from ..plots.design import plot_design
 
     path = _output(args)
-    study, choice, x, reference = _chosen_design(args)
-    designs = {choice.label: x}
-    if reference is not None:
-        designs["benchmark"] = reference
+    study, choice, evaluation, _ = _chosen_design(args)
+    designs = {choice.label: evaluation.x}
+    if study.reference_x is not None:
+        designs["benchmark"] = study.reference_x
     plot_design(study.variables, designs, path, title=f"study {study.name}: design {choice.key[:12]}")
     return _done(path)
 
@@ -120,23 +122,35 @@ def run_history(args: argparse.Namespace) -> int:
         traces = []
         for name in names:
             study = sources.load_study(store, name)
-            traces.append(StudyTrace.from_frame(study.name, study.frame, study.driven_objectives,
+            traces.append(StudyTrace.from_frame(study.name, study.frame, study.minimised,
                                                 problem=study.record.problem, unit=sources.objective_unit(study)))
         plot_history(traces, path)
     return _done(path)
 
 
 def run_force(args: argparse.Namespace) -> int:
+    """Re-simulate the design and the benchmark (their stored evaluations' own runs at a study
+    speed) and print F_m and σ of each run: at a study speed, the stored metrics."""
     from ..plots import sources
     from ..plots.force import plot_force_comparison
 
     path = _output(args)
-    study, choice, x, reference = _chosen_design(args)
-    problem = sources.make_study_problem(study)
+    study, choice, evaluation, reference = _chosen_design(args)
+    problem = study.problem()
     speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
-    results = {choice.label: sources.simulate_design(problem, x, speed)}
-    if reference is not None:
-        results["benchmark"] = sources.simulate_design(problem, reference, speed)
+    at_study_speed = float(speed) in {float(v) for v in problem.speeds_kmh}
+    runs = {choice.label: (evaluation, evaluation.x)}
+    if study.reference_x is not None:
+        runs["benchmark"] = (reference, study.reference_x)
+    results = {}
+    for label, (stored, x) in runs.items():
+        results[label] = result = sources.rerun(problem, speed, evaluation=stored, x=x)
+        how = ("re-simulated stored evaluation" if stored is not None and at_study_speed else
+               "simulated as an evaluation at this speed would run it")
+        for p, run in enumerate(result.pantographs):
+            which = f", pantograph {p + 1}" if len(result.pantographs) > 1 else ""
+            print(f"{label} at {speed:g} km/h{which}: F_m = {run.stats.mean:.10g} N, "
+                  f"σ = {run.stats.std:.10g} N ({how})")
     plot_force_comparison(results, path, title=f"study {study.name}: contact force at {speed:g} km/h")
     return _done(path)
 

@@ -7,7 +7,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..problem import Variable
+from ..evaluation import Variable
 from ._common import BENCHMARK_COLOUR, DESIGN_COLOUR, SERIES_COLOURS, new_figure, save, styled
 
 MARKERS = ("o", "D", "s", "^", "v")

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from ._common import SERIES_COLOURS, axis_label, display_name, new_figure, save, styled
-from .pareto import non_dominated
+from ..pareto import non_dominated
 
 
 @dataclass(frozen=True, kw_only=True)

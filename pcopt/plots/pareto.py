@@ -1,5 +1,7 @@
 """The Pareto figure: every evaluation, the feasible front, the benchmark and the knee.
 
+The front is pcopt's one Pareto rule (:mod:`pcopt.pareto`), the front ``pcopt show`` lists.
+
 Knee rule (:func:`knee_index`): objectives are normalised over the front to [0, 1]. With two
 objectives and at least three front points, the knee is the point farthest from the straight
 line joining the two extreme points, on the utopia side of that line (the largest bulge of the
@@ -15,36 +17,15 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..pareto import non_dominated, pareto_frame  # noqa: F401  (non_dominated: re-exported)
 from ._common import (BENCHMARK_COLOUR, DESIGN_COLOUR, FAILED_COLOUR, FEASIBLE_COLOUR, FRONT_COLOUR,
                       INFEASIBLE_COLOUR, axis_label, display_name, new_figure, save, styled)
 
 
-def non_dominated(values: np.ndarray) -> np.ndarray:
-    """Boolean mask of the rows of ``values`` (n, m) that no other row dominates (minimisation)."""
-    values = np.asarray(values, dtype=float)
-    if values.ndim != 2:
-        raise ValueError(f"expected an (n, m) array of objectives, got shape {values.shape}")
-    n = len(values)
-    mask = np.ones(n, dtype=bool)
-    for i in range(n):
-        others = values[mask]
-        dominated = np.all(others <= values[i], axis=1) & np.any(others < values[i], axis=1)
-        mask[i] = not dominated.any()
-    return mask
-
-
 def pareto_front(frame: pd.DataFrame, objectives: Sequence[str]) -> pd.DataFrame:
-    """The feasible, non-dominated rows of ``frame``, sorted by the first objective.
-
-    ``frame`` needs a boolean ``feasible`` column and one column per objective name.
-    Designs with equal objectives are all kept.
-    """
-    feasible = frame[frame["feasible"].astype(bool)]
-    values = feasible[list(objectives)].to_numpy(dtype=float)
-    finite = np.all(np.isfinite(values), axis=1)
-    feasible, values = feasible[finite], values[finite]
-    front = feasible[non_dominated(values)] if len(feasible) else feasible
-    return front.sort_values(list(objectives), kind="stable")
+    """The feasible front of ``frame`` by pcopt's one Pareto rule (:func:`pcopt.pareto.pareto_frame`:
+    equal points all kept), sorted by the objectives: the front ``pcopt show`` lists."""
+    return pareto_frame(frame, objectives)
 
 
 def knee_index(values: np.ndarray) -> int:

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from ..errors import PcoptError
-from ..problem import Evaluation, Variable
+from ..evaluation import Evaluation, Variable
 
 RUNNING = "running"
 FINISHED = "finished"

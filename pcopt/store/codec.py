@@ -5,7 +5,7 @@ import dataclasses
 import json
 from typing import Any
 
-from ..problem import Evaluation, Status, Variable
+from ..evaluation import Evaluation, Status, Variable
 from .base import StudyRecord
 
 

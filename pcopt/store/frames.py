@@ -1,4 +1,4 @@
-"""pandas views of a store for notebooks, plots and the CLI, and Pareto helpers.
+"""pandas views of a store for notebooks, plots and the CLI (the Pareto rule: :mod:`pcopt.pareto`).
 
 Columns of :func:`evaluations_frame`, one row per evaluation of a study, in the order the
 study first asked for them:
@@ -10,28 +10,11 @@ name is already taken). Failed evaluations have +inf objectives and constraints.
 """
 from __future__ import annotations
 
-from typing import Sequence
-
-import numpy as np
 import pandas as pd
 
+from ..pareto import non_dominated as pareto_mask, pareto_frame  # noqa: F401  (re-exported: one Pareto rule)
+
 LINK_COLUMNS = ("key", "seq", "generation", "driver", "cached", "status", "feasible", "error", "wall_s")
-
-
-def pareto_mask(objectives: np.ndarray) -> np.ndarray:
-    """Boolean mask of the non-dominated rows of ``objectives`` (n, m), all minimised.
-    Of rows with equal objective vectors only the first is kept."""
-    F = np.asarray(objectives, dtype=float)
-    mask = np.zeros(len(F), dtype=bool)
-    if len(F) == 0:
-        return mask
-    order = np.lexsort(F.T[::-1])  # lexicographic, stable: a later row never dominates an earlier one
-    front: list[int] = []
-    for i in order:
-        if not front or not np.any(np.all(F[front] <= F[i], axis=1)):
-            front.append(i)
-    mask[front] = True
-    return mask
 
 
 def evaluations_frame(store, study: str) -> pd.DataFrame:
@@ -54,12 +37,3 @@ def evaluations_frame(store, study: str) -> pd.DataFrame:
     columns = list(LINK_COLUMNS) + names_x + names_f + names_g
     frame = pd.DataFrame(rows, columns=None if rows else columns)
     return frame[columns + [c for c in frame.columns if c not in columns]]
-
-
-def pareto_frame(frame: pd.DataFrame, objectives: Sequence[str]) -> pd.DataFrame:
-    """The feasible, non-dominated rows of an :func:`evaluations_frame`, sorted by the first objective."""
-    feasible = frame[frame["feasible"].astype(bool)] if len(frame) else frame
-    if len(feasible) == 0:
-        return feasible.copy()
-    front = feasible[pareto_mask(feasible[list(objectives)].to_numpy(dtype=float))]
-    return front.sort_values(list(objectives), kind="stable").reset_index(drop=True)

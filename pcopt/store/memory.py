@@ -7,7 +7,7 @@ import itertools
 import uuid
 from typing import Any
 
-from ..problem import Evaluation
+from ..evaluation import Evaluation
 from .base import Link, Store, StoreError, StudyEvaluation, StudyLockedError, StudyRecord
 
 

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 from typing import Iterator
 
-from ..problem import Evaluation
+from ..evaluation import Evaluation
 from . import codec
 from .base import Link, StoreError, Store, StudyEvaluation, StudyLockedError, StudyRecord
 

@@ -14,12 +14,15 @@ import pandas as pd
 
 from ..driver import minimised_objectives
 from ..errors import InputError
-from ..evaluator import Evaluator, problem_id
-from ..problem import Evaluation, Problem
+from ..evaluation import Evaluation
+from ..evaluator import Evaluator
+from ..keys import problem_id
+from ..pareto import pareto_frame
+from ..problem import Problem
 from ..store import FINISHED, RUNNING, Store, StudyRecord, StudySummary, open_store
-from ..store.frames import pareto_frame
 from .progress import StudyProgress
 from .spec import StudySpec
+from .stored import reference_evaluation
 
 UNLIMITED = 10**9  # Driver max_evaluations default: no common budget
 
@@ -82,8 +85,8 @@ def run_study(spec: StudySpec, *, store: Store | None = None, progress: bool = T
             else:
                 driver.warm_start(store.problem_evaluations(record.problem_id))
                 round_ = 0
-            reference = evaluate_reference(problem, store)
-            planned = getattr(driver, "planned_evaluations", None) or UNLIMITED
+            reference = reference_evaluation(store, record, problem, write=True)
+            planned = driver.planned_evaluations or UNLIMITED
             total = min(planned, driver.max_evaluations)
             seen = [row.evaluation for row in store.study_evaluations(name)]
             objectives = tuple(o.name for o in problem.objectives)
@@ -147,11 +150,3 @@ def _flatten(value: Any, prefix: str, out: dict[str, Any]) -> None:
             _flatten(v, f"{prefix}.{k}", out)
     else:
         out[prefix] = value
-
-
-def evaluate_reference(problem: Problem, store: Store) -> Evaluation | None:
-    """The benchmark design's evaluation (stored, not linked to the study), or None."""
-    x = problem.reference_design()
-    if x is None:
-        return None
-    return Evaluator(problem, store).evaluate(x)

@@ -7,7 +7,7 @@ from typing import Iterable, Sequence
 
 from tqdm import tqdm
 
-from ..problem import Evaluation, Status
+from ..evaluation import Evaluation, Status
 
 
 class StudyProgress:

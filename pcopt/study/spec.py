@@ -30,7 +30,8 @@ else:  # pragma: no cover
 
 from ..driver import Driver, make_driver
 from ..errors import InputError
-from ..evaluator import BACKENDS, canonical_json
+from ..evaluator import BACKENDS
+from ..keys import canonical_json
 from ..problem import Problem, make_problem
 
 DEFAULT_STORE = "pcopt.sqlite"

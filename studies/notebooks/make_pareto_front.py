@@ -47,6 +47,7 @@ from pcopt.plots.force import plot_force_comparison
 from pcopt.plots.design import plot_design
 from pcopt.plots.pareto import plot_pareto
 from pcopt.plots.sweep import plot_speed_sweep, sweep_frame
+from pcopt.study.stored import reference_evaluation
 
 def show(fig):
     display(Image(data=png_bytes(fig)))
@@ -54,7 +55,7 @@ def show(fig):
 store = sources.open_existing(STORE)
 names = sources.study_names(store)
 study = sources.load_study(store, STUDY or names[0])
-problem = sources.make_study_problem(study)
+problem = study.problem()  # the problem the study evaluated, from its stored settings
 objectives = list(study.objectives)
 variables = [v.name for v in study.variables]
 summary = store.summary(study.name)
@@ -69,7 +70,7 @@ Every evaluation of the study: feasible (grey), infeasible (orange crosses; a co
 g > 0), failed simulations (counted in the legend: they have no objectives). The green line
 joins the feasible non-dominated designs; the star is the benchmark design, the circle the knee."""),
     ("code", """\
-benchmark_row = sources.reference_row(study, store, evaluate=True)  # evaluated (and stored) if not yet
+benchmark_row = sources.reference_row(study, store, evaluate=True)  # evaluated (not stored) if the store has none
 benchmark = {name: float(benchmark_row[name]) for name in objectives}
 show(plot_pareto(study.frame, objectives, unit="N", reference=benchmark,
                  title=f"study {study.name}: {len(study.frame)} evaluations"))"""),
@@ -104,19 +105,22 @@ show(plot_design(study.variables, {label: knee_x, "benchmark": benchmark_x},
     ("md", """\
 ## Contact force along the line
 
-Both designs re-simulated through the problem (same models as the study) at its first speed;
-filtered contact force against pantograph position, supports dotted, analysis section shaded."""),
+Both stored evaluations re-simulated at the study's first speed with the models they were
+evaluated with (with `uplift = "target"`, the static uplift their tuning ended on), so F_m and σ
+are the stored ones; filtered contact force against pantograph position, supports dotted,
+analysis section shaded."""),
     ("code", """\
 speed = sources.study_speeds(problem)[0]
-runs = {label: sources.simulate_design(problem, knee_x, speed),
-        "benchmark": sources.simulate_design(problem, benchmark_x, speed)}
+runs = {label: sources.rerun(problem, speed, evaluation=sources.design_evaluation(store, knee)),
+        "benchmark": sources.rerun(problem, speed, evaluation=reference_evaluation(store, study.record), x=benchmark_x)}
 show(plot_force_comparison(runs, title=f"contact force at {speed:g} km/h"))
 pd.DataFrame({label: run.pantographs[0].stats.as_dict() for label, run in runs.items()}).round(2)"""),
     ("md", """\
 ## Speed sweep
 
-Mean contact force and σ of both designs at every sweep speed (first pantograph). A design that
-cannot run at a speed (e.g. unphysical there) leaves a gap and its reason in the table."""),
+Mean contact force and σ of both designs at every sweep speed (first pantograph), each run as an
+evaluation at that speed would run it (with `uplift = "target"`, the uplift tuned at that speed).
+A design that cannot run at a speed (e.g. unphysical there) leaves a gap and its reason in the table."""),
     ("code", """\
 designs = {label: knee_x, "benchmark": benchmark_x}
 sweep = sweep_frame(lambda x, v: sources.simulate_design(problem, x, v), designs, SWEEP_KMH)

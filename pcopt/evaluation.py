@@ -1,0 +1,93 @@
+"""The value types of pcopt: design variables, objectives, constraints, and the frozen
+:class:`Evaluation` (with its :class:`Status`) a problem's :class:`Outcome` becomes.
+
+A ground module: it imports nothing of pcopt but :mod:`pcopt.errors`, so that the store, the
+evaluator, the drivers and the problems can all share these types without importing the
+problem base or its plug-in registry (:mod:`pcopt.problem`).
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+from .errors import require
+
+__all__ = ["Variable", "Objective", "Constraint", "Status", "Evaluation", "Outcome"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Variable:
+    """A design variable with bounds, unit and resolution (the step below which designs are equal)."""
+
+    name: str
+    lower: float
+    upper: float
+    unit: str = ""
+    resolution: float = 1e-9
+
+    def __post_init__(self) -> None:
+        require(math.isfinite(self.lower) and math.isfinite(self.upper), field=self.name, reason="bounds must be finite")
+        require(self.lower < self.upper, field=self.name,
+                reason=f"lower bound {self.lower} must be below upper bound {self.upper}")
+        require(math.isfinite(self.resolution) and self.resolution > 0, field=f"{self.name}.resolution",
+                reason=f"must be > 0 (got {self.resolution})")
+
+    def snap(self, value: float) -> float:
+        """``value`` clipped to the bounds and rounded to the resolution grid anchored at ``lower``."""
+        clipped = min(max(float(value), self.lower), self.upper)
+        steps = round((clipped - self.lower) / self.resolution)
+        digits = max(0, -math.floor(math.log10(self.resolution))) + 3  # drop float noise, keep the grid
+        return float(min(round(self.lower + steps * self.resolution, digits), self.upper))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Objective:
+    """A minimised objective."""
+
+    name: str
+    unit: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Constraint:
+    """An inequality constraint g(x) <= 0."""
+
+    name: str
+    unit: str = ""
+    description: str = ""
+
+
+class Status(str, enum.Enum):
+    """Outcome of one evaluation. Failures are data, not crashes."""
+
+    OK = "ok"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Evaluation:
+    """One evaluated design. ``key`` is set by the evaluator (empty when evaluated directly)."""
+
+    x: tuple[float, ...]
+    objectives: tuple[float, ...]  # inf when failed
+    constraints: tuple[float, ...]  # inf when failed
+    metrics: Mapping[str, float] = field(default_factory=dict)
+    status: Status = Status.OK
+    error: str | None = None
+    wall_s: float = 0.0
+    key: str = ""
+
+    @property
+    def feasible(self) -> bool:
+        return self.status is Status.OK and all(g <= 0.0 for g in self.constraints)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Outcome:
+    """What ``Problem._evaluate`` returns: objective and constraint values and free-form metrics."""
+
+    objectives: Sequence[float]
+    constraints: Sequence[float] = ()
+    metrics: Mapping[str, float] = field(default_factory=dict)

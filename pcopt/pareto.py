@@ -1,0 +1,63 @@
+"""The one Pareto rule of pcopt, used by the store's front (``pcopt show``, ``Store.pareto_frame``),
+the figures (``pcopt plot pareto``, the knee) and the drivers (ParEGO's normalisation).
+
+Rule (every objective minimised): ``a`` dominates ``b`` when ``a <= b`` in every objective and
+``a < b`` in at least one. A point is on the front when no other point dominates it.
+
+* **Equal points are all kept.** Two designs with equal objective vectors do not dominate each
+  other, so both are on the front: distinct designs that do equally well are both Pareto-optimal,
+  and the front does not depend on the order of the rows. (A count of the front therefore counts
+  designs, not distinct objective vectors.)
+* A row with a NaN objective is never on the front and dominates nothing; ``inf`` compares as a
+  number (a failed evaluation's +inf objectives are dominated by any finite point).
+* :func:`pareto_frame` takes the feasible rows with finite objectives of an evaluations frame
+  (:mod:`pcopt.store.frames`) and returns its front, sorted by the objectives (stable).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["dominates", "non_dominated", "pareto_frame"]
+
+
+def dominates(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether ``a`` dominates ``b`` (the rule of this module), broadcast over leading axes."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.all(a <= b, axis=-1) & np.any(a < b, axis=-1)
+
+
+def non_dominated(values: np.ndarray) -> np.ndarray:
+    """Boolean mask of the rows of ``values`` (n, m) on the front (the rule of this module).
+
+    Rows are visited in lexicographic order, so that a row's dominators come before it; a row
+    is checked against the front found so far only (a dominated dominator is itself dominated
+    by a front row, which then dominates the row too). O(n log n + n |front| m)."""
+    F = np.asarray(values, dtype=float)
+    if F.ndim != 2:
+        raise ValueError(f"expected an (n, m) array of objectives, got shape {F.shape}")
+    mask = np.zeros(len(F), dtype=bool)
+    if len(F) == 0:
+        return mask
+    valid = ~np.isnan(F).any(axis=1)
+    front: list[int] = []
+    for i in np.flatnonzero(valid)[np.lexsort(F[valid].T[::-1])]:
+        if not front or not dominates(F[front], F[i]).any():
+            front.append(int(i))
+    mask[front] = True
+    return mask
+
+
+def pareto_frame(frame: pd.DataFrame, objectives: Sequence[str]) -> pd.DataFrame:
+    """The feasible, non-dominated rows of ``frame`` (a boolean ``feasible`` column and one column
+    per objective), sorted by the objectives in order (stable), index reset."""
+    names = list(objectives)
+    if len(frame) == 0:
+        return frame.copy()
+    feasible = frame[frame["feasible"].astype(bool)]
+    values = feasible[names].to_numpy(dtype=float)
+    candidates = feasible[np.all(np.isfinite(values), axis=1)]
+    front = candidates[non_dominated(candidates[names].to_numpy(dtype=float))]
+    return front.sort_values(names, kind="stable").reset_index(drop=True)
