@@ -4,6 +4,9 @@ Each store is made once per test session by the real ``pcopt study`` command and
 so test modules importing these fixtures share it. ``analytic_store``: two BNH studies and a
 ZDT1 study (NSGA-II, a few hundred milliseconds). ``real_store``: the shipped quick study
 (``pcopt study quick``) of the 22-parameter problem on the real simulator, on a smaller budget.
+``target_store``: the 22-parameter problem with ``uplift = "target"`` at 160 and 80 km/h (the
+static uplift tuned per speed, as in the shipped ``pssa_80_160kmh``), the benchmark and one
+other design.
 """
 from __future__ import annotations
 
@@ -35,6 +38,34 @@ n_gen = 4
 QUICK_OVERRIDES = ("driver.pop_size=6", "driver.n_gen=2")
 
 
+# the shipped pssa_80_160kmh problem (target mode, two speeds) on two variables, two designs:
+# the benchmark (asked for by the driver, and evaluated by the loop as the reference) and one other
+TARGET = """
+[study]
+name = "target"
+store = "{store}"
+
+[problem]
+name = "catenary_pantograph22"
+speeds_kmh = [160, 80]
+weights = [0.5, 0.5]
+uplift = "target"
+variables = ["d1", "T_cw"]
+
+[problem.bounds]
+d1 = [1.00, 1.03]
+T_cw = [21000.0, 24000.0]
+
+[driver]
+name = "nsga2"
+seed = 3
+pop_size = 4
+n_gen = 1
+max_evaluations = 2
+include_reference = true
+"""
+
+
 def _study(folder: Path, text: str, name: str) -> None:
     path = folder / f"{name}.toml"
     path.write_text(text)
@@ -60,3 +91,13 @@ def real_store(tmp_path_factory) -> Path:
         assert main(["study", "quick", "--store", str(store), *overrides, "--quiet"]) == 0
         _made["real"] = store
     return _made["real"]
+
+
+@pytest.fixture(scope="session")
+def target_store(tmp_path_factory) -> Path:
+    if "target" not in _made:
+        folder = tmp_path_factory.mktemp("target_store")
+        store = folder / "target.sqlite"
+        _study(folder, TARGET.format(store=store), "target")
+        _made["target"] = store
+    return _made["target"]

@@ -1,4 +1,6 @@
-"""Studies: typed study files (:mod:`.spec`), the resumable run loop (:mod:`.loop`), progress and report.
+"""Studies: typed study files (:mod:`.spec`), the resumable run loop (:mod:`.loop`), progress and
+report, and what a stored study knew (:mod:`.stored`: its problem, what its driver minimised, its
+reference evaluation), for every reader of a store.
 
 Library use::
 
