@@ -44,21 +44,49 @@ def test_target_mode_keeps_the_tuned_uplift_not_the_target(target_store):
             assert problem.models(evaluation.x, v)[1].static_uplift == target_mean_force(v)
 
 
-@pytest.mark.parametrize("speed, tag", [(160.0, "160kmh"), (80.0, "80kmh")])
-def test_plot_force_prints_the_stored_mean_and_sigma(target_store, tmp_path, capsys, speed, tag):
+def test_plot_force_prints_the_stored_mean_and_sigma_at_every_study_speed(target_store, tmp_path, capsys):
     study, reference, others = _stored(target_store)
     design = others[0]
     out = tmp_path / "force.png"
-    assert main(["plot", "force", str(target_store), "--design", design.key[:12], "--speed", f"{speed:g}",
-                 "-o", str(out)]) == 0
+    assert main(["plot", "force", str(target_store), "--design", design.key[:12], "-o", str(out)]) == 0
     lines = [m.groupdict() for m in map(LINE.match, capsys.readouterr().out.splitlines()) if m]
-    assert [(m["label"], float(m["speed"])) for m in lines] == [(f"design ({design.key[:8]})", speed),
-                                                                ("benchmark", speed)]
-    for printed, stored in zip(lines, (design, reference)):
+    label = f"design ({design.key[:8]})"
+    assert [(m["label"], float(m["speed"])) for m in lines] == [(label, 160.0), ("benchmark", 160.0),
+                                                                (label, 80.0), ("benchmark", 80.0)]
+    for printed, stored in zip(lines, (design, reference) * 2):
+        tag = f"{float(printed['speed']):g}kmh"
         # printed to 10 significant digits; the simulator is deterministic
         assert float(printed["mean"]) == pytest.approx(stored.metrics[f"mean_{tag}"], rel=1e-9)
         assert float(printed["std"]) == pytest.approx(stored.metrics[f"std_{tag}"], rel=1e-9)
     assert out.stat().st_size > 20_000
+
+
+def test_rerun_replays_a_stored_run_at_a_study_speed_and_simulates_at_another():
+    from pcopt.evaluation import Objective, Outcome, Variable
+    from pcopt.plots.sources import rerun
+    from pcopt.problem import Problem
+
+    class Replay(Problem):
+        name = "replay"
+        speeds_kmh = (160.0, 80.0)
+
+        def __init__(self):
+            super().__init__()
+            self.variables, self.objectives = (Variable(name="a", lower=0.0, upper=1.0),), (Objective(name="f"),)
+
+        def resimulate(self, evaluation, speed_kmh):
+            return ("stored", evaluation.key, speed_kmh)
+
+        def simulate(self, x, speed_kmh):
+            return ("new", tuple(x), speed_kmh)
+
+        def _evaluate(self, x):
+            return Outcome(objectives=(0.0,))
+
+    problem, stored = Replay(), Evaluation(x=(0.5,), objectives=(0.0,), constraints=(), key="k")
+    assert rerun(problem, 80, evaluation=stored) == ("stored", "k", 80.0)
+    assert rerun(problem, 120, evaluation=stored) == ("new", (0.5,), 120.0)
+    assert rerun(problem, 160, evaluation=None, x=(0.25,)) == ("new", (0.25,), 160.0)
 
 
 def test_an_evaluation_without_its_tuned_uplift_cannot_be_re_simulated(target_store):

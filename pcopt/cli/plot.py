@@ -36,10 +36,11 @@ def add_parsers(subparsers) -> None:
     figure("pareto", "every evaluation (feasible, infeasible, failed), the Pareto front, the benchmark and the knee",
            run_pareto)
     force = figure("force", "filtered contact force against position for a design and the benchmark, "
-                            "one panel per pantograph (re-simulates both)", run_force)
+                            "one panel per pantograph (re-simulates both; prints F_m and σ at every study speed)",
+                   run_force)
     force.add_argument("--design", metavar="KEY|knee", default="knee", help="evaluation key (or prefix) or 'knee' (default)")
     force.add_argument("--speed", metavar="KMH", type=float,
-                       help="speed to simulate, km/h (default: the study's first speed)")
+                       help="speed to plot, km/h (default: the study's first speed)")
     figure("history", "best-so-far objective or hypervolume against evaluations, studies side by side",
            run_history, study="many")
     design = figure("design", "a design's variables against the benchmark, normalised to the bounds", run_design)
@@ -129,29 +130,33 @@ def run_history(args: argparse.Namespace) -> int:
 
 
 def run_force(args: argparse.Namespace) -> int:
-    """Re-simulate the design and the benchmark (their stored evaluations' own runs at a study
-    speed) and print F_m and σ of each run: at a study speed, the stored metrics."""
+    """Re-run the design and the benchmark at every study speed (their stored evaluations' own
+    runs: F_m and σ are the stored metrics) and at ``--speed``, print F_m and σ of each run, and
+    plot the runs at ``--speed`` (default: the study's first speed)."""
     from ..plots import sources
     from ..plots.force import plot_force_comparison
 
     path = _output(args)
     study, choice, evaluation, reference = _chosen_design(args)
     problem = study.problem()
-    speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
-    at_study_speed = float(speed) in {float(v) for v in problem.speeds_kmh}
-    runs = {choice.label: (evaluation, evaluation.x)}
+    plotted = float(args.speed) if args.speed is not None else sources.study_speeds(problem)[0]
+    study_speeds = tuple(float(v) for v in problem.speeds_kmh)
+    designs = {choice.label: (evaluation, evaluation.x)}
     if study.reference_x is not None:
-        runs["benchmark"] = (reference, study.reference_x)
+        designs["benchmark"] = (reference, study.reference_x)
     results = {}
-    for label, (stored, x) in runs.items():
-        results[label] = result = sources.rerun(problem, speed, evaluation=stored, x=x)
-        how = ("re-simulated stored evaluation" if stored is not None and at_study_speed else
-               "simulated as an evaluation at this speed would run it")
-        for p, run in enumerate(result.pantographs):
-            which = f", pantograph {p + 1}" if len(result.pantographs) > 1 else ""
-            print(f"{label} at {speed:g} km/h{which}: F_m = {run.stats.mean:.10g} N, "
-                  f"σ = {run.stats.std:.10g} N ({how})")
-    plot_force_comparison(results, path, title=f"study {study.name}: contact force at {speed:g} km/h")
+    for speed in dict.fromkeys(study_speeds + (plotted,)):
+        for label, (stored, x) in designs.items():
+            result = sources.rerun(problem, speed, evaluation=stored, x=x)
+            if speed == plotted:
+                results[label] = result
+            how = ("re-simulated stored evaluation" if stored is not None and speed in study_speeds else
+                   "simulated as an evaluation at this speed would run it")
+            for p, run in enumerate(result.pantographs):
+                which = f", pantograph {p + 1}" if len(result.pantographs) > 1 else ""
+                print(f"{label} at {speed:g} km/h{which}: F_m = {run.stats.mean:.10g} N, "
+                      f"σ = {run.stats.std:.10g} N ({how})")
+    plot_force_comparison(results, path, title=f"study {study.name}: contact force at {plotted:g} km/h")
     return _done(path)
 
 
