@@ -111,16 +111,18 @@ class Problem(ABC):
     def resimulate(self, evaluation: Evaluation, speed_kmh: float) -> SimulationResult:
         """The simulation of the stored ``evaluation`` at ``speed_kmh`` run again (one run of
         :meth:`evaluated_models`; the simulator is deterministic, so its statistics are the stored ones)."""
-        from .simulator import simulate
+        models = self.evaluated_models(evaluation, float(speed_kmh))
+        from .simulator import simulate  # numba: only once a problem has models to run
 
-        return simulate(*self.evaluated_models(evaluation, float(speed_kmh)))
+        return simulate(*models)
 
     def simulate(self, x: Sequence[float], speed_kmh: float) -> SimulationResult:
         """The last simulation an evaluation of ``x`` would run at ``speed_kmh`` (any speed: a
         sweep). Default: one run of :meth:`models`."""
+        models = self.models(tuple(float(v) for v in x), float(speed_kmh))
         from .simulator import simulate
 
-        return simulate(*self.models(tuple(float(v) for v in x), float(speed_kmh)))
+        return simulate(*models)
 
     # -- hook -------------------------------------------------------------------------
     @abstractmethod
