@@ -36,10 +36,11 @@ def add_parsers(subparsers) -> None:
     figure("pareto", "every evaluation (feasible, infeasible, failed), the Pareto front, the benchmark and the knee",
            run_pareto)
     force = figure("force", "filtered contact force against position for a design and the benchmark, "
-                            "one panel per pantograph (re-simulates both)", run_force)
+                            "one panel per pantograph (re-simulates both; prints F_m and σ at every study speed)",
+                   run_force)
     force.add_argument("--design", metavar="KEY|knee", default="knee", help="evaluation key (or prefix) or 'knee' (default)")
     force.add_argument("--speed", metavar="KMH", type=float,
-                       help="speed to simulate, km/h (default: the study's first speed)")
+                       help="speed to plot, km/h (default: the study's first speed)")
     figure("history", "best-so-far objective or hypervolume against evaluations, studies side by side",
            run_history, study="many")
     design = figure("design", "a design's variables against the benchmark, normalised to the bounds", run_design)
@@ -87,23 +88,25 @@ def run_pareto(args: argparse.Namespace) -> int:
 
 
 def _chosen_design(args: argparse.Namespace):
-    """(study, choice, x, the benchmark's x or None) of ``--design`` in ``--study`` of STORE."""
+    """(study, choice, its stored evaluation, the benchmark's stored evaluation or None) of
+    ``--design`` in ``--study`` of STORE."""
     from ..plots import sources
+    from ..study.stored import reference_evaluation
 
     with sources.open_existing(args.store) as store:
         study = sources.load_study(store, args.study)
         choice = _choose(sources, study, args.design)
-        return study, choice, sources.design_x(study, choice.key), sources.reference_x(study)
+        return study, choice, sources.design_evaluation(store, choice.key), reference_evaluation(store, study.record)
 
 
 def run_design(args: argparse.Namespace) -> int:
     from ..plots.design import plot_design
 
     path = _output(args)
-    study, choice, x, reference = _chosen_design(args)
-    designs = {choice.label: x}
-    if reference is not None:
-        designs["benchmark"] = reference
+    study, choice, evaluation, _ = _chosen_design(args)
+    designs = {choice.label: evaluation.x}
+    if study.reference_x is not None:
+        designs["benchmark"] = study.reference_x
     plot_design(study.variables, designs, path, title=f"study {study.name}: design {choice.key[:12]}")
     return _done(path)
 
@@ -120,24 +123,40 @@ def run_history(args: argparse.Namespace) -> int:
         traces = []
         for name in names:
             study = sources.load_study(store, name)
-            traces.append(StudyTrace.from_frame(study.name, study.frame, study.driven_objectives,
+            traces.append(StudyTrace.from_frame(study.name, study.frame, study.minimised,
                                                 problem=study.record.problem, unit=sources.objective_unit(study)))
         plot_history(traces, path)
     return _done(path)
 
 
 def run_force(args: argparse.Namespace) -> int:
+    """Re-run the design and the benchmark at every study speed (their stored evaluations' own
+    runs: F_m and σ are the stored metrics) and at ``--speed``, print F_m and σ of each run, and
+    plot the runs at ``--speed`` (default: the study's first speed)."""
     from ..plots import sources
     from ..plots.force import plot_force_comparison
 
     path = _output(args)
-    study, choice, x, reference = _chosen_design(args)
-    problem = sources.make_study_problem(study)
-    speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
-    results = {choice.label: sources.simulate_design(problem, x, speed)}
-    if reference is not None:
-        results["benchmark"] = sources.simulate_design(problem, reference, speed)
-    plot_force_comparison(results, path, title=f"study {study.name}: contact force at {speed:g} km/h")
+    study, choice, evaluation, reference = _chosen_design(args)
+    problem = study.problem()
+    plotted = float(args.speed) if args.speed is not None else sources.study_speeds(problem)[0]
+    study_speeds = tuple(float(v) for v in problem.speeds_kmh)
+    designs = {choice.label: (evaluation, evaluation.x)}
+    if study.reference_x is not None:
+        designs["benchmark"] = (reference, study.reference_x)
+    results = {}
+    for speed in dict.fromkeys(study_speeds + (plotted,)):
+        for label, (stored, x) in designs.items():
+            result = sources.rerun(problem, speed, evaluation=stored, x=x)
+            if speed == plotted:
+                results[label] = result
+            how = ("re-simulated stored evaluation" if stored is not None and speed in study_speeds else
+                   "simulated as an evaluation at this speed would run it")
+            for p, run in enumerate(result.pantographs):
+                which = f", pantograph {p + 1}" if len(result.pantographs) > 1 else ""
+                print(f"{label} at {speed:g} km/h{which}: F_m = {run.stats.mean:.10g} N, "
+                      f"σ = {run.stats.std:.10g} N ({how})")
+    plot_force_comparison(results, path, title=f"study {study.name}: contact force at {plotted:g} km/h")
     return _done(path)
 
 
