@@ -23,6 +23,7 @@ import dataclasses
 import numpy as np
 
 from pcopt import SIMULATOR_VERSION, measures
+from pcopt.errors import PcoptError
 from pcopt.model import Scenario
 from pcopt.model.paths import replace_at, value_at
 from pcopt.problem import Constraint, Objective, Outcome, Problem, Variable
@@ -56,6 +57,7 @@ class ModelProblem(Problem):
         if self.uplift == "target" and any(v.path == "pantograph.static_uplift" for v in self.path_variables):
             raise err("variables.pantograph.static_uplift", "cannot be a variable with uplift = \"target\"")
         self.scenarios = parse_scenarios(s.get("scenarios"), self.catenary, self.pantograph)
+        self.speeds_kmh = tuple(dict.fromkeys(p.speed_kmh for p in self.scenarios))
         self.objective_specs = parse_measures(s.get("objectives"), "objectives", self.scenarios)
         self.constraint_specs = parse_measures(s.get("constraints"), "constraints", self.scenarios)
         self.variables = tuple(Variable(name=v.path, lower=v.lower, upper=v.upper, resolution=v.resolution)
@@ -79,13 +81,36 @@ class ModelProblem(Problem):
         inside = all(v.lower <= xi <= v.upper for v, xi in zip(self.path_variables, x))
         return x if inside else None
 
-    def models(self, x, point):
+    def scenario_models(self, x, point):
         """(catenary, pantograph) of design ``x`` in scenario ``point`` (its overrides applied last)."""
         models = {"catenary": self.catenary, "pantograph": self.pantograph}
         for path, value in [(v.path, float(xi)) for v, xi in zip(self.path_variables, x)] + list(point.overrides):
             root = path.split(".")[0]
             models[root] = replace_at(models[root], path, value)
         return models["catenary"], models["pantograph"]
+
+    def _point_at(self, speed_kmh: float):
+        """The first scenario at ``speed_kmh``; another speed: the first scenario run at that speed."""
+        for point in self.scenarios:
+            if point.speed_kmh == speed_kmh:
+                return point
+        return dataclasses.replace(self.scenarios[0], speed_kmh=float(speed_kmh), tag="")
+
+    def models(self, x, speed_kmh: float):
+        """(catenary, pantograph, scenario) of the first scenario at ``speed_kmh`` (for plots and sweeps)."""
+        point = self._point_at(speed_kmh)
+        return (*self.scenario_models(x, point), self._scenario(point))
+
+    def evaluated_models(self, evaluation, speed_kmh: float):
+        """The models the stored ``evaluation`` ran in its first scenario at ``speed_kmh`` (target mode:
+        with the tuned uplift it stored as ``static_uplift_<scenario>``)."""
+        catenary, pantograph, scenario = self.models(evaluation.x, speed_kmh)
+        if self.uplift == "target":
+            name = f"static_uplift_{self._point_at(speed_kmh).tag}"
+            if name not in evaluation.metrics:
+                raise PcoptError(f"the stored evaluation has no metric {name!r}: it cannot be re-simulated as evaluated")
+            pantograph = dataclasses.replace(pantograph, static_uplift=evaluation.metrics[name])
+        return catenary, pantograph, scenario
 
     def _scenario(self, point) -> Scenario:
         return Scenario.at_kmh(point.speed_kmh, n_pantographs=point.n_pantographs, pantograph_spacing=point.spacing_m,
@@ -94,7 +119,7 @@ class ModelProblem(Problem):
     # -- one scenario, then the whole design -----------------------------------------------------
     def run_scenario(self, x, point):
         """(result, static uplift used, number of simulations) of design ``x`` in scenario ``point``."""
-        catenary, pantograph = self.models(x, point)
+        catenary, pantograph = self.scenario_models(x, point)
         scenario = self._scenario(point)
 
         def run(uplift):

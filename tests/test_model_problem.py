@@ -98,3 +98,13 @@ def test_pantograph_selectors_and_aggregates_over_scenarios():
     assert worst == max(lead, trail)
     assert ev.constraints[0] == pytest.approx(-min(ev.metrics["min_120kmh_p1"], ev.metrics["min_120kmh_p2"]))
     assert ev.constraints[1] == pytest.approx(max(ev.metrics["max_120kmh_p1"], ev.metrics["max_120kmh_p2"]) - 350.0)
+
+
+def test_resimulating_a_stored_evaluation_reproduces_it():
+    problem = make_problem("model", model_settings(variables={"pantograph.stages.head.mass": [3.0, 11.0]},
+                                                   uplift="target"))
+    ev = problem.evaluate((5.0,))
+    again = problem.resimulate(ev, 160.0)
+    assert again.pantographs[0].stats.std == pytest.approx(ev.metrics["std_160kmh_p1"], rel=1e-12)
+    assert again.pantographs[0].stats.mean == pytest.approx(ev.metrics["mean_160kmh_p1"], rel=1e-12)
+    assert ev.metrics["runs_160kmh"] >= 1
