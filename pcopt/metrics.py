@@ -80,18 +80,18 @@ def contact_force_stats(force_raw, force_filtered, mask) -> ContactForceStats:
 def wave_indicators(catenary: Catenary, speed_m_s: float) -> WaveIndicators:
     """Wave speed, reflection, Doppler and amplification factors at ``speed_m_s`` (physics §5).
 
-    Tensions are taken at rest, ``tension_efficiency * T``. A speed at or above the
+    Tensions are taken at rest, ``catenary.tension_at_rest(wire)`` (both efficiencies). A speed at or above the
     contact-wire wave speed is an :class:`InputError` (the Doppler factor would be <= 0).
     """
-    eta = catenary.tension_efficiency
     cw, mw = catenary.contact_wire, catenary.messenger_wire
-    c = math.sqrt(eta * cw.tension / cw.mass_per_length)
+    t_cw, t_mw = catenary.tension_at_rest(cw), catenary.tension_at_rest(mw)
+    c = math.sqrt(t_cw / cw.mass_per_length)
     if not (isinstance(speed_m_s, (int, float)) and math.isfinite(speed_m_s) and speed_m_s > 0):
         raise InputError(field="speed", reason=f"must be > 0 m/s (got {speed_m_s!r})")
     if speed_m_s >= c:
         raise InputError(field="speed", reason=f"{speed_m_s * 3.6:.1f} km/h is at or above the contact-wire wave "
                                                f"speed {c * 3.6:.1f} km/h of catenary {catenary.name!r}")
-    impedance_ratio = math.sqrt((eta * cw.tension * cw.mass_per_length) / (eta * mw.tension * mw.mass_per_length))
+    impedance_ratio = math.sqrt((t_cw * cw.mass_per_length) / (t_mw * mw.mass_per_length))
     reflection = 1.0 / (1.0 + impedance_ratio)
     doppler = (c - speed_m_s) / (c + speed_m_s)
     return WaveIndicators(wave_speed=c, reflection=reflection, doppler=doppler,

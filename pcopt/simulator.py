@@ -22,7 +22,7 @@ from .fem.assemble import constrain
 from .fem.dynamics import integrate
 from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
-from .fem.static import StaticState, design_dropper_lengths, equilibrium
+from .fem.static import StaticState, dropper_lengths, equilibrium
 from .model import Catenary, Pantograph, Scenario
 from .results import PantographResult, SimulationResult, StaticShape
 
@@ -32,11 +32,7 @@ NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally
 
 def _static(catenary: Catenary, scenario: Scenario):
     mesh = build_mesh(catenary, scenario.element_length, scenario.messenger_element_length)
-    if catenary.dropper_lengths is not None:
-        lengths = np.tile(np.asarray(catenary.dropper_lengths, float), catenary.n_spans)
-    else:
-        lengths = design_dropper_lengths(catenary, mesh)
-    return mesh, equilibrium(catenary, mesh, lengths)
+    return mesh, equilibrium(catenary, mesh, dropper_lengths(catenary, mesh))
 
 
 def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
@@ -70,7 +66,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
         raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
     first, last = scenario.spans_analysed(catenary.n_spans)
-    section = ((first - 1) * catenary.span_length, last * catenary.span_length)
+    supports = catenary.support_positions
+    section = (supports[first - 1], supports[last])
     x_start = 0.0  # the first support
     x_end = section[1] + END_MARGIN_S * v
     lead = (scenario.n_pantographs - 1) * scenario.pantograph_spacing

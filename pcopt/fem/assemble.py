@@ -2,8 +2,10 @@
 
 Component groups (each with its own Rayleigh damping, default the catenary-wide one):
 ``contact`` (contact wire, contact-side clamps, steady arms), ``messenger`` (messenger,
-messenger-side clamps, supports) and ``dropper`` (dropper springs). Assumption: droppers are
-undamped unless ``dropper_damping`` is given, so that a slack dropper carries no force at all.
+messenger-side clamps, supports), ``stitch`` (stitch wires, their own damping or the catenary-wide one) and ``dropper`` (dropper springs). Assumption: droppers are
+undamped unless ``dropper_damping`` is given, so that a slack dropper carries no force at all;
+``damping_droppers`` add a dashpot between the two ends of the chosen droppers.
+Wire tensions are those at rest (``at_rest``) or those the droppers are designed for.
 """
 from __future__ import annotations
 
@@ -25,7 +27,8 @@ class Assembly:
     C: np.ndarray  # band: Rayleigh damping per group
     gravity: np.ndarray  # N, nodal weight loads (wires and lumped masses)
     dropper_stiffness: np.ndarray  # N/m, per dropper
-    dropper_dofs: np.ndarray  # (n_droppers, 2): contact w DOF, messenger w DOF
+    dropper_dofs: np.ndarray  # (n_droppers, 2): contact w DOF, upper w DOF (messenger or stitch wire)
+    dropper_dashpot: np.ndarray  # N s/m, per dropper (0: none)
     support_dofs: np.ndarray  # (n_supports, 2): contact w DOF, messenger w DOF
     end_dofs: np.ndarray  # w DOFs fixed at the two line ends (anchors)
 
@@ -51,15 +54,33 @@ def _diag(n_dof, bw, dofs, values):
     return A
 
 
-def assemble(catenary: Catenary, mesh: Mesh, dropper_lengths: np.ndarray) -> Assembly:
-    """All matrices for droppers of the given unstretched lengths (m, one per dropper along the line)."""
+def _dashpots(catenary: Catenary, mesh: Mesh) -> np.ndarray:
+    c = np.zeros(len(mesh.dropper_x))
+    dd = catenary.damping_droppers
+    if dd is not None:
+        count = np.bincount(mesh.dropper_span)[mesh.dropper_span]
+        for i in dd.droppers:
+            c[mesh.dropper_span_index == (i if i >= 0 else count + i)] = dd.coefficient
+    return c
+
+
+def assemble(catenary: Catenary, mesh: Mesh, dropper_lengths: np.ndarray, *, at_rest: bool = True) -> Assembly:
+    """All matrices for droppers of the given unstretched lengths (m, one per dropper along the line),
+    with the wire tensions at rest (else those the dropper lengths are designed for)."""
     n, bw = mesh.n_dof, mesh.bandwidth
-    eta = catenary.tension_efficiency
-    Kc, Mc, fc = _wire(mesh.x_contact, mesh.dof_contact, catenary.contact_wire, eta * catenary.contact_wire.tension, n, bw)
+    tension = catenary.tension_at_rest if at_rest else catenary.tension_for_design
+    Kc, Mc, fc = _wire(mesh.x_contact, mesh.dof_contact, catenary.contact_wire, tension(catenary.contact_wire), n, bw)
     Km, Mm, fm = _wire(mesh.x_messenger, mesh.dof_messenger, catenary.messenger_wire,
-                       eta * catenary.messenger_wire.tension, n, bw)
+                       tension(catenary.messenger_wire), n, bw)
+    sw = catenary.stitch_wire
+    Ks, Ms = np.zeros((bw + 1, n)), np.zeros((bw + 1, n))
+    for x, dofs in zip(mesh.stitch_x, mesh.stitch_dofs):
+        K1, M1, f1 = _wire(x, dofs, sw, tension(sw), n, bw)
+        Ks += K1
+        Ms += M1
+        fm = fm + f1
     dc = mesh.dof_contact[mesh.dropper_contact_node]
-    dm = mesh.dof_messenger[mesh.dropper_messenger_node]
+    dm = mesh.dropper_upper_dof
     sc = mesh.dof_contact[mesh.support_contact_node]
     sm = mesh.dof_messenger[mesh.support_messenger_node]
     lengths = np.asarray(dropper_lengths, float)
@@ -86,8 +107,17 @@ def assemble(catenary: Catenary, mesh: Mesh, dropper_lengths: np.ndarray) -> Ass
     C = dmp_c.alpha * Mc + dmp_c.beta * Kc_all + dmp_m.alpha * Mm + dmp_m.beta * Km_all
     if catenary.dropper_damping is not None:
         C += catenary.dropper_damping.beta * Kd
-    return Assembly(K_wire=Kc + Km, K=Kc_all + Km_all + Kd, M=Mc + Mm, C=C, gravity=gravity,
-                    dropper_stiffness=kd, dropper_dofs=np.stack([dc, dm], axis=1),
+    K_wire, M = Kc + Km, Mc + Mm
+    if sw is not None:
+        dmp_s = sw.damping or default
+        C += dmp_s.alpha * Ms + dmp_s.beta * Ks
+        K_wire, M = K_wire + Ks, M + Ms
+    dash = _dashpots(catenary, mesh)
+    if np.any(dash):
+        band.add_entries(C, np.concatenate([dc, dm, dm, dc]), np.concatenate([dc, dm, dc, dm]),
+                         np.concatenate([dash, dash, -dash, -dash]))
+    return Assembly(K_wire=K_wire, K=K_wire + Kc_springs + Km_springs + Kd, M=M, C=C, gravity=gravity,
+                    dropper_stiffness=kd, dropper_dofs=np.stack([dc, dm], axis=1), dropper_dashpot=dash,
                     support_dofs=np.stack([sc, sm], axis=1),
                     end_dofs=np.array([sc[0], sm[0], sc[-1], sm[-1]]))
 

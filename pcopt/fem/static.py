@@ -1,7 +1,7 @@
 """Non-linear static shape (tension-only droppers) and the inverse design of dropper lengths.
 
-Support heights are prescribed (contact wire at 0 at the steady arms, messenger at the
-encumbrance at the supports); the springs there carry whatever static load results and act
+Support heights are prescribed (contact wire at its support height, 0 unless
+``support_heights`` are given, at the steady arms; messenger the encumbrance above it); the springs there carry whatever static load results and act
 about that state in the dynamics. Wires keep their (tensioning-device) tension, so the only
 static non-linearity is dropper slackening, solved by an active-set iteration: a dropper that
 would carry compression goes slack and the equilibrium is solved again until no set changes.
@@ -49,13 +49,20 @@ def solve_dirichlet(A: np.ndarray, f: np.ndarray, dofs: np.ndarray, values: np.n
 def _support_conditions(catenary: Catenary, asm: Assembly):
     sc, sm = asm.support_dofs[:, 0], asm.support_dofs[:, 1]
     dofs = np.concatenate([sc, sm])
-    values = np.concatenate([np.zeros(len(sc)), np.full(len(sm), catenary.encumbrance)])
+    if catenary.support_heights is None:
+        values = np.concatenate([np.zeros(len(sc)), np.full(len(sm), catenary.encumbrance)])
+    else:
+        h = np.asarray(catenary.support_heights, float)
+        values = np.concatenate([h, h + catenary.encumbrance])
     return dofs, values
 
 
-def equilibrium(catenary: Catenary, mesh: Mesh, lengths: np.ndarray, max_iterations: int = 50) -> StaticState:
-    """Static equilibrium for the given unstretched dropper lengths (m, one per dropper)."""
-    asm = assemble(catenary, mesh, lengths)
+def equilibrium(catenary: Catenary, mesh: Mesh, lengths: np.ndarray, max_iterations: int = 50,
+                load: np.ndarray | None = None, at_rest: bool = True) -> StaticState:
+    """Static equilibrium for the given unstretched dropper lengths (m, one per dropper), with an
+    optional extra nodal ``load`` (N, one per DOF, up positive) on top of gravity; wire tensions
+    at rest (else the design tensions)."""
+    asm = assemble(catenary, mesh, lengths, at_rest=at_rest)
     dofs, values = _support_conditions(catenary, asm)
     kd, dc, dm = asm.dropper_stiffness, asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     taut = np.ones(len(kd), dtype=bool)
@@ -64,7 +71,7 @@ def equilibrium(catenary: Catenary, mesh: Mesh, lengths: np.ndarray, max_iterati
         k = np.where(taut, kd, 0.0)
         band.add_entries(A, np.concatenate([dc, dm, dm, dc]), np.concatenate([dc, dm, dc, dm]),
                          np.concatenate([k, k, -k, -k]))
-        f = asm.gravity.copy()
+        f = asm.gravity.copy() if load is None else asm.gravity + load
         np.add.at(f, dc, -k * lengths)
         np.add.at(f, dm, k * lengths)
         q, reactions = solve_dirichlet(A, f, dofs, values)
@@ -80,13 +87,46 @@ def equilibrium(catenary: Catenary, mesh: Mesh, lengths: np.ndarray, max_iterati
                        assembly=asm)
 
 
-def design_dropper_lengths(catenary: Catenary, mesh: Mesh) -> np.ndarray:
-    """Unstretched dropper lengths (m) that hold the contact wire on ``catenary.presag``."""
-    n_span = len(catenary.dropper_positions)
-    target = -np.tile(np.asarray(catenary.presag, float), catenary.n_spans)
+def _presag_field(catenary: Catenary, mesh: Mesh, j: int) -> str:
+    i = int(mesh.dropper_span_index[j])
+    return f"presag[{i}]" if catenary.spans is None else f"spans[{int(mesh.dropper_span[j])}].presag[{i}]"
+
+
+def target_heights(catenary: Catenary, mesh: Mesh) -> np.ndarray:
+    """Contact-wire heights (m) at the droppers the pre-sag asks for: the chord between the two
+    support heights less the pre-sag."""
+    if catenary.spans is None and catenary.support_heights is None:
+        return -np.tile(np.asarray(catenary.presag, float), catenary.n_spans)
+    spans = catenary.span_list()
+    presag = np.concatenate([np.asarray(s.presag, float) for s in spans])
+    h = np.zeros(len(spans) + 1) if catenary.support_heights is None else np.asarray(catenary.support_heights, float)
+    k = mesh.dropper_span
+    t = (mesh.dropper_x - mesh.support_x[k]) / (mesh.support_x[k + 1] - mesh.support_x[k])
+    return h[k] + (h[k + 1] - h[k]) * t - presag
+
+
+def dropper_lengths(catenary: Catenary, mesh: Mesh) -> np.ndarray:
+    """Unstretched lengths (m) of all droppers: given, or designed for the pre-sag; with an
+    irregularity, designed again so that the contact wire rests at those heights + dz."""
+    spans = catenary.span_list()
+    given = spans[0].dropper_lengths is not None
+    if given:
+        lengths = np.concatenate([np.asarray(s.dropper_lengths, float) for s in spans])
+    if catenary.irregularity is None:
+        return lengths if given else design_dropper_lengths(catenary, mesh)
+    from .irregularity import height_profile
+    nominal = equilibrium(catenary, mesh, lengths, at_rest=False).q[mesh.dof_contact[mesh.dropper_contact_node]] if given \
+        else target_heights(catenary, mesh)
+    return design_dropper_lengths(catenary, mesh, nominal + height_profile(catenary, mesh.dropper_x))
+
+
+def design_dropper_lengths(catenary: Catenary, mesh: Mesh, target: np.ndarray | None = None) -> np.ndarray:
+    """Unstretched dropper lengths (m) that hold the contact wire at ``target`` (m, one per
+    dropper; default the pre-sag's :func:`target_heights`), with the design tensions."""
+    target = target_heights(catenary, mesh) if target is None else target
     lengths = np.full(len(mesh.dropper_x), 0.8 * catenary.encumbrance)
     for _ in range(3):  # dropper self-weight depends (weakly) on the lengths
-        asm = assemble(catenary, mesh, lengths)
+        asm = assemble(catenary, mesh, lengths, at_rest=False)
         sup_dofs, sup_values = _support_conditions(catenary, asm)
         dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
         dofs = np.concatenate([sup_dofs, dc])
@@ -95,8 +135,9 @@ def design_dropper_lengths(catenary: Catenary, mesh: Mesh) -> np.ndarray:
         tensions = reactions[len(sup_dofs):]
         bad = np.flatnonzero(tensions <= 0.0)
         if len(bad):
-            j = int(bad[0]) % n_span
-            raise InputError(field=f"presag[{j}]", reason=f"this pre-sag needs dropper {j + 1} to push "
+            j = int(bad[0])
+            raise InputError(field=_presag_field(catenary, mesh, j), reason=f"this pre-sag needs dropper "
+                             f"{int(mesh.dropper_span_index[j]) + 1} to push "
                              f"({tensions[bad[0]]:.1f} N): no tension-only dropper can hold it")
         f = asm.gravity.copy()
         np.add.at(f, dm, -tensions)
@@ -109,7 +150,6 @@ def design_dropper_lengths(catenary: Catenary, mesh: Mesh) -> np.ndarray:
             lengths = ea * stretched / (ea + tensions)
     short = np.flatnonzero(lengths <= 0.0)
     if len(short):
-        j = int(short[0]) % n_span
-        raise InputError(field=f"presag[{j}]", reason="the messenger sags below the contact wire there: "
+        raise InputError(field=_presag_field(catenary, mesh, int(short[0])), reason="the messenger sags below the contact wire there: "
                          "no dropper length gives this pre-sag")
     return lengths

@@ -1,8 +1,8 @@
 """Model description: catenary, pantograph and scenario as frozen dataclasses."""
 from .builtins import builtin_catenary, builtin_pantograph, mirrored_droppers
-from .catenary import Catenary, RayleighDamping, Wire
+from .catenary import Catenary, DampingDroppers, Irregularity, RayleighDamping, Span, StitchWire, Wire
 from .pantograph import Pantograph, PantographStage
 from .scenario import KMH, Scenario
 
-__all__ = ["Catenary", "RayleighDamping", "Wire", "Pantograph", "PantographStage", "Scenario", "KMH",
+__all__ = ["Catenary", "DampingDroppers", "Irregularity", "RayleighDamping", "Span", "StitchWire", "Wire", "Pantograph", "PantographStage", "Scenario", "KMH",
            "builtin_catenary", "builtin_pantograph", "mirrored_droppers"]

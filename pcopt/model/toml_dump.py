@@ -16,6 +16,11 @@ UNITS = {"span_length": "m", "encumbrance": "m", "dropper_positions": "m from th
          "steady_arm_stiffness": "N/m", "steady_arm_mass": "kg", "messenger_support_stiffness": "N/m",
          "messenger_support_mass": "kg", "tension_efficiency": "eta: tension at rest = eta T",
          "mass_per_length": "kg/m", "tension": "N", "bending_stiffness": "N m^2 (EI)", "alpha": "1/s", "beta": "s",
+         "length": "m", "droppers_per_side": "droppers nearest the support, each side",
+         "support_heights": "m above nominal, contact wire at each support", "coefficient": "N s/m",
+         "droppers": "index within the span, 0 first, -1 last", "amplitude": "m, std of dz over the band",
+         "seed": "same seed, same line", "wavelength_min": "m", "wavelength_max": "m",
+         "profile_csv": "CSV of x, dz (m)",
          "static_uplift": "N", "aero_coefficient": "N/(m/s)^2", "mass": "kg", "stiffness": "N/m", "damping": "N s/m"}
 
 
@@ -37,9 +42,10 @@ def dump(*, catenary: Catenary | None = None, pantograph: Pantograph | None = No
 def _write_table(lines: list[str], header: str, obj: Any, array: bool = False) -> None:
     lines += ["", f"[[{header}]]" if array else f"[{header}]"]
     later = []
+    derived = ("span_length", "n_spans") if isinstance(obj, Catenary) and obj.spans is not None else ()
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        if value is None:
+        if value is None or f.name in derived:  # with spans listed, their count and mean length follow
             continue
         if dataclasses.is_dataclass(value) or (isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0])):
             later.append((f.name, value))

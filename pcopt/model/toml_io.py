@@ -18,7 +18,8 @@ Keys are the dataclass field names of :class:`Catenary`, :class:`Wire`, :class:`
 :class:`Pantograph`, :class:`PantographStage` and :class:`Scenario` (with ``speed_kmh`` for
 ``speed``). Without ``base`` every required field must be given; ``name`` defaults to the file
 stem. With a base, giving ``presag`` drops the base's ``dropper_lengths`` (and the reverse),
-likewise ``dropper_stiffness`` / ``dropper_axial_stiffness``. Any problem is an
+likewise ``dropper_stiffness`` / ``dropper_axial_stiffness``; listing ``[[catenary.spans]]``
+drops the base's repeated span (``span_length``, ``n_spans``, ``dropper_positions``, ...). Any problem is an
 :class:`InputError` naming the file, the dotted field and the reason.
 """
 from __future__ import annotations
@@ -46,6 +47,8 @@ else:  # pragma: no cover
 
 TABLES = ("catenary", "pantograph", "scenario")
 EXCLUSIVE = {Catenary: (("dropper_lengths", "presag"), ("dropper_stiffness", "dropper_axial_stiffness"))}
+# with a base, listing ``spans`` drops the base's repeated span (kept only where the table gives it)
+REPLACES = {Catenary: {"spans": ("span_length", "n_spans", "dropper_positions", "dropper_lengths", "presag")}}
 SCENARIO_KEYS = ("speed_kmh",) + tuple(f.name for f in dataclasses.fields(Scenario) if f.name != "speed")
 
 
@@ -154,6 +157,9 @@ def _load_dataclass(cls, table: dict, path: str, base=None):
         for group in EXCLUSIVE.get(cls, ()):
             if any(k in table for k in group):
                 values.update({k: None for k in group if k not in table})
+        for key, dropped in REPLACES.get(cls, {}).items():
+            if key in table:
+                values.update({k: None for k in dropped if k not in table})
         build = lambda: dataclasses.replace(base, **values)  # noqa: E731
     else:
         for f in dataclasses.fields(cls):
