@@ -87,3 +87,34 @@ class SimulationResult:
     static: StaticShape
     wave: WaveIndicators
     wall_s: float  # s, model description to statistics
+
+
+@dataclass(frozen=True, kw_only=True)
+class Elasticity:
+    """Static elasticity across one span: contact-wire uplift per newton of an upward point force."""
+
+    x: np.ndarray  # m, points along the line (supports of the span included)
+    uplift_per_newton: np.ndarray  # m/N
+    force: float  # N, the static force applied at each point
+    span: int  # 1-based span
+
+    @property
+    def max(self) -> float:
+        """m/N"""
+        return float(np.max(self.uplift_per_newton))
+
+    @property
+    def min(self) -> float:
+        """m/N"""
+        return float(np.min(self.uplift_per_newton))
+
+    @property
+    def uniformity(self) -> float:
+        """U = (e_max - e_min) / (e_max + e_min), dimensionless (0: uniform)."""
+        return (self.max - self.min) / (self.max + self.min)
+
+    def as_dict(self) -> dict:
+        """JSON form: mm/N, x in m."""
+        return {"x_m": self.x.tolist(), "mm_per_N": (1e3 * self.uplift_per_newton).tolist(),
+                "max": 1e3 * self.max, "min": 1e3 * self.min, "uniformity": self.uniformity,
+                "force_n": self.force, "span": self.span}

@@ -24,7 +24,7 @@ from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
 from .fem.static import StaticState, dropper_lengths, equilibrium
 from .model import Catenary, Pantograph, Scenario
-from .results import PantographResult, SimulationResult, StaticShape
+from .results import Elasticity, PantographResult, SimulationResult, StaticShape
 
 END_MARGIN_S = 0.3  # s of travel past the analysis section
 NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally stable, no numerical damping)
@@ -50,6 +50,23 @@ def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> Static
     scenario = scenario or Scenario(speed=1.0)
     mesh, state = _static(catenary, scenario)
     return _shape(catenary, mesh, state)
+
+
+def static_elasticity(catenary: Catenary, scenario: Scenario | None = None, *, span: int | None = None,
+                      force: float = 100.0, spacing: float = 1.0) -> Elasticity:
+    """Static elasticity of ``catenary`` across ``span`` (1-based; default the central one):
+    contact-wire uplift per newton of an upward static ``force`` (N) at points at most
+    ``spacing`` m apart, dropper slack respected (physics.md: the designer's first check)."""
+    from .fem.elasticity import static_elasticity as _elasticity
+
+    span = catenary.n_spans // 2 + 1 if span is None else span
+    if not (isinstance(span, int) and 1 <= span <= catenary.n_spans):
+        raise InputError(field="span", reason=f"must be in [1, {catenary.n_spans}] (got {span!r})")
+    if not (isinstance(force, (int, float)) and math.isfinite(force) and 0 < force <= 1000):
+        raise InputError(field="force", reason=f"must be in (0, 1000] N (got {force!r})")
+    scenario = scenario or Scenario(speed=1.0)
+    mesh, state = _static(catenary, scenario)
+    return _elasticity(catenary, mesh, state, span=span, force=float(force), spacing=spacing)
 
 
 def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> SimulationResult:

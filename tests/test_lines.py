@@ -128,3 +128,69 @@ def test_efficiency_out_of_range_is_one_clear_error(eta):
     with pytest.raises(InputError) as exc:
         loads(text, source="eta.toml")
     assert str(exc.value).startswith("eta.toml: catenary.messenger_wire.tension_efficiency: must be within [0.9, 1.1]")
+
+
+# --- stitch wire and the 400 km/h built-ins -------------------------------------------------------
+
+def test_400_builtins_follow_the_review_values():
+    stitched, simple = builtin_catenary("stitched-400"), builtin_catenary("simple-400")
+    assert 3.6 * stitched.wave_speed() == pytest.approx(538.0, rel=0.005)  # physics.md 6: 30 kN -> 538 km/h
+    assert stitched.messenger_wire.tension == 21e3 and stitched.span_length == 50.0
+    assert 1e3 <= stitched.stitch_wire.tension <= 6e3  # "a few kN" (the review's range 1-6 kN)
+    assert simple.stitch_wire is None
+    assert dataclasses.replace(simple, name="stitched-400", stitch_wire=stitched.stitch_wire) == stitched
+    # droppers designed for the same pre-sag: the contact wire rests at the same heights
+    a, b = static_shape(stitched), static_shape(simple)
+    np.testing.assert_allclose(a.contact_height_at_droppers, b.contact_height_at_droppers, atol=2e-4)
+    assert a.n_slack == b.n_slack == 0
+
+
+def test_stitch_wire_mesh_carries_the_droppers_nearest_each_inner_support():
+    line = dataclasses.replace(builtin_catenary("stitched-400"), n_spans=4)
+    mesh = build_mesh(line, 0.5, 1.0)
+    assert len(mesh.stitch_x) == 3  # inner supports only
+    hung = mesh.dropper_x[mesh.dropper_on_stitch]
+    np.testing.assert_allclose(hung, [46.0, 54.0, 96.0, 104.0, 146.0, 154.0])
+    for x, dofs in zip(mesh.stitch_x, mesh.stitch_dofs):
+        assert x[-1] - x[0] == pytest.approx(18.0)
+        assert dofs[0] in mesh.dof_messenger and dofs[-1] in mesh.dof_messenger  # clamped to the messenger
+        assert not np.isin(dofs[1:-1], mesh.dof_messenger).any()
+    assert not np.isin(mesh.dropper_upper_dof[mesh.dropper_on_stitch], mesh.dof_messenger).any()
+    assert mesh.bandwidth <= build_mesh(builtin_catenary("simple-400"), 0.5, 1.0).bandwidth + 4  # still narrow
+
+
+def test_stitch_wire_hangs_below_the_messenger_and_a_tauter_one_sags_less():
+    def sag(tension):
+        line = builtin_catenary("stitched-400")
+        line = dataclasses.replace(line, n_spans=4, stitch_wire=dataclasses.replace(line.stitch_wire, tension=tension))
+        shape = static_shape(line)
+        hung = build_mesh(line, 0.5, 1.0).dropper_on_stitch
+        top = shape.contact_height_at_droppers + shape.dropper_lengths  # about the dropper's upper end
+        messenger = np.interp(shape.dropper_x, shape.x_messenger, shape.z_messenger)
+        return float(np.mean(messenger[hung] - top[hung]))
+    assert 0.05 < sag(6e3) < sag(3.5e3) < sag(2e3) < 0.8
+
+
+def test_stitch_wire_errors_name_the_field():
+    line = builtin_catenary("stitched-400")
+    with pytest.raises(InputError) as exc:
+        dataclasses.replace(line, stitch_wire=dataclasses.replace(line.stitch_wire, length=6.0))
+    assert exc.value.field == "stitch_wire.length" and "not under a stitch wire" in exc.value.reason
+    text = "[catenary]\nbase = 'simple-400'\n[catenary.stitch_wire]\nlength = 18.0\ntension = 3500.0\n"
+    with pytest.raises(InputError) as exc:
+        loads(text, source="sw.toml")
+    assert (exc.value.source, exc.value.field, exc.value.reason) == ("sw.toml", "catenary.stitch_wire.mass_per_length",
+                                                                    "missing (required)")
+    full = loads(text + "mass_per_length = 0.31\nbending_stiffness = 0.0\n").catenary
+    assert full.stitch_wire == line.stitch_wire
+
+
+def test_stitched_line_runs_in_the_dynamics():
+    from pcopt.model import Scenario, builtin_pantograph
+    from pcopt.simulator import simulate
+
+    line = dataclasses.replace(builtin_catenary("stitched-400"), n_spans=6)
+    result = simulate(line, builtin_pantograph("benchmark"), Scenario.at_kmh(250.0, dt=2e-3))
+    stats = result.pantographs[0].stats
+    assert abs(stats.mean - 95.0) < 10.0 and 0 < stats.std < 40.0 and stats.contact_loss_pct == 0.0
+    assert 0.0 < result.max_uplift < 0.15

@@ -1,4 +1,4 @@
-"""``pcopt plot pareto|force|history|design|catenary``: figures from a study store or a model.
+"""``pcopt plot pareto|force|history|design|catenary|elasticity``: figures from a study store or a model.
 
 Every sub-command writes one image (``-o FILE.png``; .pdf and .svg work too) and prints its
 path. ``--design`` takes an evaluation key (or a unique prefix, as ``pcopt show`` prints it) or
@@ -50,6 +50,12 @@ def add_parsers(subparsers) -> None:
     cat.add_argument("--catenary", metavar="NAME", choices=sorted(CATENARIES),
                      help=f"built-in catenary ({', '.join(sorted(CATENARIES))}); default benchmark")
     cat.add_argument("--span", metavar="N", type=int, help="span shown in detail (1-based; default the central one)")
+    ela = figure("elasticity", "static elasticity across the central span of one or more catenaries (comparison)",
+                 run_elasticity, store=False, study=None)
+    ela.add_argument("models", nargs="*", metavar="MODEL.toml", help="model files with a [catenary] table")
+    ela.add_argument("--catenary", metavar="NAME", choices=sorted(CATENARIES), action="append", dest="catenaries",
+                     help="built-in catenary (repeat for several); default benchmark when no model is given")
+    ela.add_argument("--force", type=float, default=100.0, metavar="N", help="static upward force (N; default 100)")
 
 
 def _output(args) -> Path:
@@ -166,6 +172,29 @@ def run_catenary(args: argparse.Namespace) -> int:
     plot_catenary(shape, path, span=args.span, title=f"catenary {catenary.name!r}: static shape, "
                                                       f"{catenary.n_spans} spans of {catenary.span_length:g} m")
     return _done(path)
+
+
+def run_elasticity(args: argparse.Namespace) -> int:
+    from ..plots.elasticity import plot_elasticity
+    from ..simulator import static_elasticity
+
+    path = _output(args)
+    catenaries = _catenaries(args.models, args.catenaries or ([] if args.models else ["benchmark"]))
+    plot_elasticity({c.name: static_elasticity(c, force=args.force) for c in catenaries}, path)
+    return _done(path)
+
+
+def _catenaries(models, builtins):
+    from ..model import builtin_catenary
+    from ..model.toml_io import load
+
+    out = []
+    for model in models:
+        catenary = load(model).catenary
+        if catenary is None:
+            raise InputError(field="catenary", source=model, reason="the file has no [catenary] table")
+        out.append(catenary)
+    return out + [builtin_catenary(name) for name in builtins]
 
 
 def _choose(sources, study, which: str):

@@ -1,5 +1,6 @@
 """``pcopt static``: the non-linear static shape of a catenary (no pantograph): contact-wire
-heights at the droppers, dropper lengths and tensions, steady-arm loads."""
+heights at the droppers, dropper lengths and tensions, steady-arm loads; with ``--elasticity``
+the static elasticity across one span (uplift per newton, its max, min and uniformity)."""
 from __future__ import annotations
 
 import argparse
@@ -22,12 +23,17 @@ def add_parsers(subparsers) -> None:
                    help=f"built-in catenary ({', '.join(sorted(CATENARIES))}); default en50318-2002")
     p.add_argument("--span", type=int, metavar="N", help="span to report (1-based; default the central one)")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object (all spans)")
+    p.add_argument("--elasticity", action="store_true",
+                   help="also the static elasticity across the span (uplift per newton of a static upward force, "
+                        "at points at most 1 m apart), with max, min and uniformity U")
+    p.add_argument("--force", type=float, default=100.0, metavar="N",
+                   help="static upward force for --elasticity (N; default 100)")
     p.set_defaults(func=run_static)
 
 
 def run_static(args: argparse.Namespace) -> int:
     from ..errors import InputError
-    from ..simulator import static_shape
+    from ..simulator import static_elasticity, static_shape
 
     model = load(args.model) if args.model else ModelFile(source="<command line>")
     if model.catenary is not None and args.catenary is not None:
@@ -36,16 +42,22 @@ def run_static(args: argparse.Namespace) -> int:
     span = args.span if args.span is not None else catenary.n_spans // 2 + 1
     if not 1 <= span <= catenary.n_spans:
         raise InputError(field="--span", reason=f"must be in [1, {catenary.n_spans}] (got {span})")
+    if args.force is not None and args.force != 100.0 and not args.elasticity:
+        raise InputError(field="--force", reason="only with --elasticity")
     shape = static_shape(catenary)
+    elasticity = static_elasticity(catenary, span=span, force=args.force) if args.elasticity else None
     if args.json:
-        print(json.dumps({"catenary": catenary.name, "dropper_x": shape.dropper_x.tolist(),
-                          "contact_height_mm": (1e3 * shape.contact_height_at_droppers).tolist(),
-                          "dropper_length_m": shape.dropper_lengths.tolist(),
-                          "dropper_tension_n": shape.dropper_tensions.tolist(), "n_slack": shape.n_slack,
-                          "support_x": shape.support_x.tolist(), "steady_arm_force_n": shape.steady_arm_force.tolist()}))
+        out = {"catenary": catenary.name, "dropper_x": shape.dropper_x.tolist(),
+               "contact_height_mm": (1e3 * shape.contact_height_at_droppers).tolist(),
+               "dropper_length_m": shape.dropper_lengths.tolist(),
+               "dropper_tension_n": shape.dropper_tensions.tolist(), "n_slack": shape.n_slack,
+               "support_x": shape.support_x.tolist(), "steady_arm_force_n": shape.steady_arm_force.tolist()}
+        if elasticity is not None:
+            out["elasticity"] = elasticity.as_dict()
+        print(json.dumps(out))
         return 0
-    n = len(catenary.dropper_positions)
-    rows = slice((span - 1) * n, span * n)
+    a, b = shape.support_x[span - 1], shape.support_x[span]
+    rows = (shape.dropper_x > a) & (shape.dropper_x < b)
     print(f"catenary {catenary.name!r}, span {span} of {catenary.n_spans}: static shape without pantograph")
     print(f"{'dropper':>8}{'x (m)':>10}{'height (mm)':>13}{'length (m)':>12}{'tension (N)':>13}")
     for i, (x, z, L, t) in enumerate(zip(shape.dropper_x[rows], shape.contact_height_at_droppers[rows],
@@ -53,4 +65,8 @@ def run_static(args: argparse.Namespace) -> int:
         print(f"{i + 1:>8}{x:10.2f}{1e3 * z:13.1f}{L:12.3f}{t:13.1f}" + ("  slack" if t <= 0 else ""))
     print(f"slack droppers at rest: {shape.n_slack} of {len(shape.dropper_x)};  steady-arm load "
           f"{np.median(shape.steady_arm_force):.1f} N (median)")
+    if elasticity is not None:
+        print(f"elasticity across span {span} ({elasticity.force:g} N upward, {len(elasticity.x)} points): "
+              f"max {1e3 * elasticity.max:.3f} mm/N, min {1e3 * elasticity.min:.3f} mm/N, "
+              f"uniformity U = {elasticity.uniformity:.3f}")
     return 0

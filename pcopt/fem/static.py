@@ -58,11 +58,11 @@ def _support_conditions(catenary: Catenary, asm: Assembly):
 
 
 def equilibrium(catenary: Catenary, mesh: Mesh, lengths: np.ndarray, max_iterations: int = 50,
-                load: np.ndarray | None = None, at_rest: bool = True) -> StaticState:
+                load: np.ndarray | None = None, at_rest: bool = True, assembly: Assembly | None = None) -> StaticState:
     """Static equilibrium for the given unstretched dropper lengths (m, one per dropper), with an
     optional extra nodal ``load`` (N, one per DOF, up positive) on top of gravity; wire tensions
-    at rest (else the design tensions)."""
-    asm = assemble(catenary, mesh, lengths, at_rest=at_rest)
+    at rest (else the design tensions). ``assembly``: the matrices of these lengths, if at hand."""
+    asm = assembly if assembly is not None else assemble(catenary, mesh, lengths, at_rest=at_rest)
     dofs, values = _support_conditions(catenary, asm)
     kd, dc, dm = asm.dropper_stiffness, asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     taut = np.ones(len(kd), dtype=bool)

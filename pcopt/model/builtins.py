@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from .catenary import Catenary, RayleighDamping, Wire
+from .catenary import Catenary, RayleighDamping, StitchWire, Wire
 from .pantograph import Pantograph, PantographStage
 
 RAYLEIGH_2002 = RayleighDamping(alpha=0.0125, beta=1e-4)  # assumption for both models: the 2002 reference damping
@@ -98,7 +98,55 @@ def benchmark_pantograph() -> Pantograph:
     )
 
 
-CATENARIES = {"en50318-2002": en50318_2002_catenary, "benchmark": benchmark_catenary}
+# 400 km/h-class stitched simple catenary (physics.md 6, "400 km/h review") and its unstitched twin.
+# From the source: contact wire 30 kN (wave speed 538 km/h at 1.35 kg/m), messenger 21 kN, stitch wire
+# "a few kN" (its optimisation range 1-6 kN), 50 m spans. Every other value is an assumption (below).
+HS400_SPAN = 50.0  # m (source)
+HS400_DROPPERS = (4.0, 11.0, 18.0, 25.0, 32.0, 39.0, 46.0)  # m, assumption: 7 droppers, 7 m apart, 4 m from the supports
+HS400_PRESAG = (0.0,) * 7  # assumption: no pre-sag (high-speed lines are commonly built level); the same for both
+
+
+def _hs400(name: str, stitch_wire: StitchWire | None) -> Catenary:
+    return Catenary(
+        name=name,
+        span_length=HS400_SPAN,
+        n_spans=20,  # assumption: room for two pantographs 200 m apart at 400 km/h (analysis on spans 10-11)
+        encumbrance=1.6,  # assumption: a 1.6 m system height, usual on stitched high-speed lines
+        dropper_positions=HS400_DROPPERS,
+        presag=HS400_PRESAG,
+        # source: 30 kN, 1.35 kg/m; EI as the benchmark's 150 mm^2 wire (assumption)
+        contact_wire=Wire(mass_per_length=1.35, tension=30e3, bending_stiffness=195.0),
+        # source: 21 kN; assumption: a 120 mm^2 messenger as the benchmark's (1.08 kg/m, EI 131.7), C_r = 0.43
+        messenger_wire=Wire(mass_per_length=1.08, tension=21e3, bending_stiffness=131.7),
+        stitch_wire=stitch_wire,
+        dropper_axial_stiffness=200e3,  # assumption: droppers, clamps and supports as the benchmark's
+        dropper_mass_per_length=0.117,
+        clamp_mass_contact=0.165,
+        clamp_mass_messenger=0.195,
+        steady_arm_stiffness=2673.58,
+        steady_arm_mass=1.0,
+        messenger_support_stiffness=500e3,
+        damping=RAYLEIGH_2002,
+    )
+
+
+def stitched_400_catenary() -> Catenary:
+    """400 km/h-class stitched simple catenary, 20 spans of 50 m."""
+    return _hs400("stitched-400", StitchWire(
+        length=18.0,  # assumption: an 18 m stitch wire (9 m each side of the support)
+        tension=3.5e3,  # "a few kN" (source); 3.5 kN assumption
+        mass_per_length=0.31,  # assumption: a 35 mm^2 bronze wire
+        bending_stiffness=0.0,  # assumption: a stranded wire, a pure string
+        droppers_per_side=1))  # the dropper 4 m from the support on each side hangs from it
+
+
+def simple_400_catenary() -> Catenary:
+    """``stitched-400`` without stitch wires, droppers designed for the same pre-sag."""
+    return _hs400("simple-400", None)
+
+
+CATENARIES = {"en50318-2002": en50318_2002_catenary, "benchmark": benchmark_catenary,
+              "stitched-400": stitched_400_catenary, "simple-400": simple_400_catenary}
 PANTOGRAPHS = {"en50318-2002": en50318_2002_pantograph, "benchmark": benchmark_pantograph}
 
 
