@@ -194,3 +194,124 @@ def test_stitched_line_runs_in_the_dynamics():
     stats = result.pantographs[0].stats
     assert abs(stats.mean - 95.0) < 10.0 and 0 < stats.std < 40.0 and stats.contact_loss_pct == 0.0
     assert 0.0 < result.max_uplift < 0.15
+
+
+# --- damping droppers ----------------------------------------------------------------------------
+
+def test_damping_droppers_add_a_dashpot_between_the_two_ends_of_the_chosen_droppers():
+    from pcopt.fem.assemble import assemble
+    from pcopt.fem.static import dropper_lengths
+    from pcopt.model import DampingDroppers
+
+    plain = dataclasses.replace(builtin_catenary("stitched-400"), n_spans=4)
+    damped = dataclasses.replace(plain, damping_droppers=DampingDroppers(coefficient=150.0, droppers=(0, -1)))
+    mesh = build_mesh(plain, 0.5, 1.0)
+    lengths = dropper_lengths(plain, mesh)
+    a, b = assemble(plain, mesh, lengths), assemble(damped, mesh, lengths)
+    chosen = np.flatnonzero(b.dropper_dashpot)
+    np.testing.assert_array_equal(mesh.dropper_span_index[chosen] % 6, np.tile([0, 6], 4) % 6)
+    assert len(chosen) == 8 and np.all(b.dropper_dashpot[chosen] == 150.0)
+    np.testing.assert_array_equal(a.K, b.K)
+    np.testing.assert_array_equal(a.M, b.M)
+    # C_damped - C = c (e_c - e_u)(e_c - e_u)^T per chosen dropper: the relative velocity is what it resists
+    n = mesh.n_dof
+    v = np.random.default_rng(1).normal(size=n)
+    from pcopt.fem import band
+    diff = np.zeros(n)
+    band.symv_add(b.C, v, diff)
+    base = np.zeros(n)
+    band.symv_add(a.C, v, base)
+    expected = np.zeros(n)
+    dc, du = b.dropper_dofs[chosen, 0], b.dropper_dofs[chosen, 1]
+    rel = v[dc] - v[du]
+    np.add.at(expected, dc, 150.0 * rel)
+    np.add.at(expected, du, -150.0 * rel)
+    np.testing.assert_allclose(diff - base, expected, atol=1e-9)
+
+
+def test_damping_dropper_errors_name_the_field():
+    text = "[catenary]\nbase = 'stitched-400'\n[catenary.damping_droppers]\ncoefficient = 100.0\ndroppers = [0, 7]\n"
+    with pytest.raises(InputError) as exc:
+        loads(text, source="d.toml")
+    assert exc.value.field == "catenary.damping_droppers.droppers[1]" and "7" in exc.value.reason
+    with pytest.raises(InputError) as exc:
+        loads(text.replace("100.0", "-1.0"), source="d.toml")
+    assert exc.value.field == "catenary.damping_droppers.coefficient"
+
+
+# --- contact-wire irregularity -------------------------------------------------------------------
+
+def _irregular(amplitude=0.003, seed=7, **changes):
+    from pcopt.model import Irregularity
+
+    line = dataclasses.replace(builtin_catenary("stitched-400"), n_spans=6)
+    return dataclasses.replace(line, irregularity=Irregularity(amplitude=amplitude, seed=seed, wavelength_min=10.0,
+                                                               wavelength_max=150.0), **changes)
+
+
+def test_psd_realisation_is_seeded_has_the_requested_rms_and_scales_with_the_amplitude():
+    from pcopt.fem.irregularity import psd_realisation
+
+    x = np.linspace(0.0, 1000.0, 20001)[:-1]
+    kwargs = dict(seed=3, wavelength_min=2.0, wavelength_max=100.0, line_length=1000.0)
+    a = psd_realisation(x, amplitude=0.004, **kwargs)
+    np.testing.assert_array_equal(a, psd_realisation(x, amplitude=0.004, **kwargs))
+    assert np.std(a) == pytest.approx(0.004, rel=1e-3)  # harmonics of the line are orthogonal over it
+    np.testing.assert_allclose(psd_realisation(x, amplitude=0.002, **kwargs), a / 2, rtol=1e-12)
+    assert not np.allclose(psd_realisation(x, amplitude=0.004, **{**kwargs, "seed": 4}), a)
+    # the -2 slope: the long waves carry most of the variance
+    spectrum = np.abs(np.fft.rfft(a)) ** 2
+    freq = np.fft.rfftfreq(len(x), x[1])
+    low, high = spectrum[(freq >= 0.01) & (freq < 0.02)].mean(), spectrum[(freq >= 0.1) & (freq < 0.2)].mean()
+    assert 30 < low / high < 300  # (0.015 / 0.15)^-2 = 100 on average
+
+
+def test_irregularity_is_built_into_the_dropper_lengths():
+    from pcopt.fem.irregularity import height_profile
+
+    smooth, rough = _irregular(amplitude=0.0), _irregular()
+    a, b = static_shape(smooth), static_shape(rough)
+    dz = height_profile(rough, b.dropper_x)
+    assert np.std(dz) > 1e-3
+    np.testing.assert_allclose(b.contact_height_at_droppers - a.contact_height_at_droppers, dz, atol=1e-5)
+    assert not np.allclose(b.dropper_lengths, a.dropper_lengths)
+    np.testing.assert_array_equal(static_shape(_irregular()).dropper_lengths, b.dropper_lengths)  # same seed, same line
+    np.testing.assert_array_equal(a.z_contact, static_shape(dataclasses.replace(smooth, irregularity=None)).z_contact)
+
+
+def test_irregularity_from_a_csv_profile_relative_to_the_model_file(tmp_path):
+    (tmp_path / "profile.csv").write_text("x_m,dz_m\n0,0\n150,0.01\n300,0\n")
+    model = tmp_path / "line.toml"
+    model.write_text("[catenary]\nbase = 'stitched-400'\nn_spans = 6\n"
+                     "[catenary.irregularity]\nprofile_csv = 'profile.csv'\n")
+    from pcopt.model.toml_io import load
+
+    line = load(model).catenary
+    shape, flat = static_shape(line), static_shape(dataclasses.replace(line, irregularity=None))
+    dz = np.interp(shape.dropper_x, [0, 150, 300], [0, 0.01, 0])
+    np.testing.assert_allclose(shape.contact_height_at_droppers - flat.contact_height_at_droppers, dz, atol=1e-5)
+    (tmp_path / "profile.csv").write_text("x_m,dz_m\n0,0\n150,abc\n")
+    with pytest.raises(InputError) as exc:
+        static_shape(load(model).catenary)
+    assert exc.value.field == "irregularity.profile_csv" and "line 3" in exc.value.reason
+
+
+def test_irregularity_on_given_dropper_lengths_moves_the_benchmark_by_dz():
+    from pcopt.fem.irregularity import height_profile
+    from pcopt.model import Irregularity
+
+    base = builtin_catenary("benchmark")
+    rough = dataclasses.replace(base, irregularity=Irregularity(amplitude=0.002, seed=1, wavelength_min=10.0))
+    a, b = static_shape(base), static_shape(rough)
+    np.testing.assert_allclose(b.contact_height_at_droppers - a.contact_height_at_droppers,
+                               height_profile(rough, a.dropper_x), atol=1e-5)
+
+
+def test_shipped_irregular_model_loads_and_differs_from_its_base():
+    from pathlib import Path
+
+    from pcopt.model.toml_io import load
+
+    model = load(Path(__file__).parent.parent / "studies" / "models" / "stitched_400_irregular.toml")
+    assert model.catenary.irregularity is not None and model.catenary.irregularity.amplitude > 0
+    assert dataclasses.replace(model.catenary, irregularity=None, name="stitched-400") == builtin_catenary("stitched-400")

@@ -120,7 +120,7 @@ class Irregularity:
     seed: int = 0
     wavelength_min: float = 1.0  # m
     wavelength_max: float = 50.0  # m
-    profile_csv: str | None = None  # path; relative to the working directory
+    profile_csv: str | None = None  # path (in a model file: relative to the file's folder)
 
     def __post_init__(self) -> None:
         require(isinstance(self.amplitude, (int, float)) and math.isfinite(self.amplitude)

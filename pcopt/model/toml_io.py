@@ -85,7 +85,16 @@ def load(path: str | Path) -> ModelFile:
         raise InputError(field="file", reason="not found", source=str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(field="file", reason=f"cannot be read ({exc})", source=str(path)) from None
-    return loads(text, source=str(path), name=path.stem)
+    return _resolve_paths(loads(text, source=str(path), name=path.stem), path.parent)
+
+
+def _resolve_paths(model: ModelFile, folder: Path) -> ModelFile:
+    """A relative ``catenary.irregularity.profile_csv`` is read from the model file's folder."""
+    irr = model.catenary.irregularity if model.catenary is not None else None
+    if irr is None or irr.profile_csv is None or Path(irr.profile_csv).is_absolute():
+        return model
+    irr = dataclasses.replace(irr, profile_csv=str(folder / irr.profile_csv))
+    return dataclasses.replace(model, catenary=dataclasses.replace(model.catenary, irregularity=irr))
 
 
 def loads(text: str, *, source: str = "<model>", name: str = "model") -> ModelFile:
