@@ -315,3 +315,18 @@ def test_shipped_irregular_model_loads_and_differs_from_its_base():
     model = load(Path(__file__).parent.parent / "studies" / "models" / "stitched_400_irregular.toml")
     assert model.catenary.irregularity is not None and model.catenary.irregularity.amplitude > 0
     assert dataclasses.replace(model.catenary, irregularity=None, name="stitched-400") == builtin_catenary("stitched-400")
+
+
+def test_contact_force_std_grows_with_the_irregularity_amplitude():
+    from pcopt.model import Irregularity, Scenario, builtin_pantograph
+    from pcopt.simulator import simulate
+
+    base = dataclasses.replace(builtin_catenary("stitched-400"), n_spans=8)
+    std = []
+    for amplitude in (0.0, 0.001, 0.002):
+        line = dataclasses.replace(base, irregularity=Irregularity(amplitude=amplitude, seed=1, wavelength_min=10.0,
+                                                                  wavelength_max=200.0))
+        result = simulate(line, builtin_pantograph("benchmark"), Scenario.at_kmh(250.0, dt=2e-3, analysis_spans=(3, 6)))
+        std.append(result.pantographs[0].stats.std)
+    assert std[0] < std[1] < std[2]
+    assert std[2] < 1.5 * std[0]  # millimetres of irregularity: a change, not a different line

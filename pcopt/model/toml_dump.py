@@ -14,7 +14,7 @@ UNITS = {"span_length": "m", "encumbrance": "m", "dropper_positions": "m from th
          "dropper_lengths": "m", "presag": "m, positive down", "dropper_stiffness": "N/m", "dropper_axial_stiffness": "N (EA)",
          "dropper_mass_per_length": "kg/m", "clamp_mass_contact": "kg", "clamp_mass_messenger": "kg",
          "steady_arm_stiffness": "N/m", "steady_arm_mass": "kg", "messenger_support_stiffness": "N/m",
-         "messenger_support_mass": "kg", "tension_efficiency": "eta: tension at rest = eta T",
+         "messenger_support_mass": "kg", "tension_efficiency": "eta: tension at rest = eta_catenary * eta_wire * T (per wire: [0.9, 1.1])",
          "mass_per_length": "kg/m", "tension": "N", "bending_stiffness": "N m^2 (EI)", "alpha": "1/s", "beta": "s",
          "length": "m", "droppers_per_side": "droppers nearest the support, each side",
          "support_heights": "m above nominal, contact wire at each support", "coefficient": "N s/m",
@@ -30,6 +30,7 @@ def dump(*, catenary: Catenary | None = None, pantograph: Pantograph | None = No
     lines = ["# pcopt model file: SI units (m, N, kg, s) except scenario.speed_kmh (km/h)."]
     if catenary is not None:
         _write_table(lines, "catenary", catenary)
+        lines += _unset_catenary_options(catenary)
     if pantograph is not None:
         _write_table(lines, "pantograph", pantograph)
     if scenario is not None:
@@ -37,6 +38,35 @@ def dump(*, catenary: Catenary | None = None, pantograph: Pantograph | None = No
         lines += [f"{f.name} = {_toml_value(getattr(scenario, f.name))}" for f in dataclasses.fields(scenario)
                   if f.name != "speed" and getattr(scenario, f.name) is not None]
     return "\n".join(lines) + "\n"
+
+
+# Optional catenary features (off by default), written as comments when unset so a file shows them.
+CATENARY_OPTIONS = {
+    "support_heights": ["# support_heights = [0.0, ...]  # m above nominal, contact wire at each of the n_spans + 1 supports"],
+    "spans": ["# [[catenary.spans]]  # span by span instead of span_length / n_spans / dropper_*: one table per span",
+              "# length = 50.0  # m",
+              "# dropper_positions = [4.0, 11.0, 18.0]  # m from the span start",
+              "# presag = [0.0, 0.0, 0.0]  # m, positive down, below the chord of the two support heights (or dropper_lengths)"],
+    "stitch_wire": ["# [catenary.stitch_wire]  # at every inner support, clamped to the messenger at its two ends",
+                    "# length = 18.0  # m", "# tension = 3500.0  # N", "# mass_per_length = 0.31  # kg/m",
+                    "# bending_stiffness = 0.0  # N m^2 (EI)",
+                    "# droppers_per_side = 1  # droppers nearest the support, each side, hang from it",
+                    "# tension_efficiency = 1.0  # eta in [0.9, 1.1]: tension at rest = eta T"],
+    "damping_droppers": ["# [catenary.damping_droppers]  # a dashpot in parallel with the chosen droppers of every span",
+                         "# coefficient = 200.0  # N s/m", "# droppers = [0, -1]  # index within the span, 0 first, -1 last"],
+    "irregularity": ["# [catenary.irregularity]  # contact-wire height irregularity, built in through the dropper lengths",
+                     "# amplitude = 0.002  # m, std of dz over the band (PSD G0 (n / 0.1)^-2, a seeded realisation)",
+                     "# seed = 1  # same seed, same line", "# wavelength_min = 10.0  # m", "# wavelength_max = 200.0  # m",
+                     "# profile_csv = \"profile.csv\"  # or a CSV of x, dz (m), instead of amplitude"],
+}
+
+
+def _unset_catenary_options(catenary: Catenary) -> list[str]:
+    out = []
+    for name, text in CATENARY_OPTIONS.items():
+        if getattr(catenary, name) is None:
+            out += [""] + text
+    return out
 
 
 def _write_table(lines: list[str], header: str, obj: Any, array: bool = False) -> None:

@@ -246,4 +246,7 @@ def _syntax_field(text: str, message: str) -> str:
 
 if __name__ == "__main__":  # python -m pcopt.model.toml_io NAME  ->  a model file to start from
     builtin = sys.argv[1] if len(sys.argv) > 1 else "benchmark"
-    print(dump(catenary=builtin_catenary(builtin), pantograph=builtin_pantograph(builtin)), end="")
+    from .builtins import PANTOGRAPHS
+
+    pantograph = builtin_pantograph(builtin) if builtin in PANTOGRAPHS else None
+    print(dump(catenary=builtin_catenary(builtin), pantograph=pantograph), end="")
