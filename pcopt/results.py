@@ -52,6 +52,8 @@ class StaticShape:
     contact_height_at_droppers: np.ndarray  # m
     support_x: np.ndarray  # m
     steady_arm_force: np.ndarray  # N, static vertical force carried by each steady arm
+    dropper_top: np.ndarray | None = None  # m, height of each dropper's upper end (messenger or stitch wire)
+    stitch_wires: tuple[tuple[np.ndarray, np.ndarray], ...] = ()  # (x, z) in m of each stitch wire
 
     @property
     def n_slack(self) -> int:

@@ -42,7 +42,8 @@ def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
                        x_messenger=mesh.x_messenger, z_messenger=state.q[mesh.dof_messenger],
                        dropper_x=mesh.dropper_x, dropper_lengths=state.dropper_lengths,
                        dropper_tensions=state.dropper_tensions, contact_height_at_droppers=state.q[dc],
-                       support_x=mesh.support_x, steady_arm_force=state.steady_arm_force)
+                       support_x=mesh.support_x, steady_arm_force=state.steady_arm_force, dropper_top=state.q[dm],
+                       stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)))
 
 
 def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> StaticShape:

@@ -330,3 +330,20 @@ def test_contact_force_std_grows_with_the_irregularity_amplitude():
         std.append(result.pantographs[0].stats.std)
     assert std[0] < std[1] < std[2]
     assert std[2] < 1.5 * std[0]  # millimetres of irregularity: a change, not a different line
+
+
+@pytest.mark.parametrize("table, field, reason", [
+    ("support_heights = [0.0, 0.1]\n", "catenary.support_heights", "2 values for 21 supports"),
+    ("[catenary.irregularity]\namplitude = 0.2\n", "catenary.irregularity.amplitude", "must be in [0, 0.05] m"),
+    ("[catenary.irregularity]\namplitude = 0.001\nwavelength_min = 20.0\nwavelength_max = 10.0\n",
+     "catenary.irregularity.wavelength_max", "must exceed wavelength_min"),
+    ("[catenary.irregularity]\namplitude = 0.001\nprofile_csv = 'p.csv'\n", "catenary.irregularity.profile_csv",
+     "not both"),
+    ("[catenary.stitch_wire]\nlength = 18.0\ntension = 3500.0\nmass_per_length = 0.3\nbending_stiffness = 0.0\n"
+     "droppers_per_side = 0\n", "catenary.stitch_wire.droppers_per_side", "must be a whole number >= 1"),
+])
+def test_new_fields_give_one_line_errors(table, field, reason):
+    with pytest.raises(InputError) as exc:
+        loads("[catenary]\nbase = 'simple-400'\n" + table, source="m.toml")
+    assert (exc.value.source, exc.value.field) == ("m.toml", field)
+    assert reason in exc.value.reason and "\n" not in str(exc.value)

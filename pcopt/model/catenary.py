@@ -145,7 +145,9 @@ class Catenary:
     ``dropper_lengths`` (m, unstretched) or ``presag`` (m, contact-wire sag below the chord of
     the two support heights at each dropper, positive down) is given; with ``presag`` the
     lengths are designed by :func:`pcopt.fem.static.design_dropper_lengths`. Everything
-    after ``tension_only_droppers`` is off by default (None).
+    after ``tension_only_droppers`` is off by default (None). With ``spans`` listed,
+    ``n_spans`` and ``span_length`` are filled in (their number and mean): to list other spans
+    with :func:`dataclasses.replace`, pass ``n_spans=None, span_length=None`` with them.
     """
 
     name: str

@@ -44,7 +44,10 @@ def plot_catenary(shape: StaticShape, path: str | Path | None = None, *, span: i
 def _draw_line(ax, shape: StaticShape, supports: np.ndarray) -> None:
     ax.plot(shape.x_messenger, shape.z_messenger, color=MESSENGER_COLOUR, linewidth=1.0, label="messenger wire")
     ax.plot(shape.x_contact, shape.z_contact, color=DESIGN_COLOUR, linewidth=1.0, label="contact wire")
-    top = np.interp(shape.dropper_x, shape.x_messenger, shape.z_messenger)
+    for i, (x, z) in enumerate(shape.stitch_wires):
+        ax.plot(x, z, color=MESSENGER_COLOUR, linewidth=0.8, linestyle="--", label=None if i else "stitch wires")
+    top = shape.dropper_top if shape.dropper_top is not None else np.interp(shape.dropper_x, shape.x_messenger,
+                                                                              shape.z_messenger)
     slack = np.asarray(shape.dropper_tensions) <= 0.0
     ax.vlines(shape.dropper_x[~slack], shape.contact_height_at_droppers[~slack], top[~slack], color="0.5",
               linewidth=0.5, label="droppers")
