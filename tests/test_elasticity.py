@@ -67,7 +67,7 @@ def test_static_elasticity_json_beside_the_present_keys(capsys):
 def test_static_elasticity_bad_force_is_one_line(capsys):
     assert main(["static", "--elasticity", "--force", "-5"]) == 2
     err = capsys.readouterr().err
-    assert "force" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "--force: must be in (0, 1000] N" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert main(["static", "--force", "50"]) == 2
     assert "--force" in capsys.readouterr().err
 

@@ -42,8 +42,10 @@ def run_static(args: argparse.Namespace) -> int:
     span = args.span if args.span is not None else catenary.n_spans // 2 + 1
     if not 1 <= span <= catenary.n_spans:
         raise InputError(field="--span", reason=f"must be in [1, {catenary.n_spans}] (got {span})")
-    if args.force is not None and args.force != 100.0 and not args.elasticity:
+    if args.force != 100.0 and not args.elasticity:
         raise InputError(field="--force", reason="only with --elasticity")
+    if not 0 < args.force <= 1000:  # also NaN
+        raise InputError(field="--force", reason=f"must be in (0, 1000] N (got {args.force})")
     shape = static_shape(catenary)
     elasticity = static_elasticity(catenary, span=span, force=args.force) if args.elasticity else None
     if args.json:
