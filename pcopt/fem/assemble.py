@@ -2,8 +2,8 @@
 
 Component groups (each with its own Rayleigh damping, default the catenary-wide one):
 ``contact`` (contact wire, contact-side clamps, steady arms), ``messenger`` (messenger,
-messenger-side clamps, supports), ``stitch`` (stitch wires, their own damping or the catenary-wide one) and ``dropper`` (dropper springs). Assumption: droppers are
-undamped unless ``dropper_damping`` is given, so that a slack dropper carries no force at all;
+messenger-side clamps, supports), ``stitch`` (stitch wires) and ``dropper`` (dropper
+springs). Assumption: droppers are undamped unless ``dropper_damping`` is given, so that a slack dropper carries no force at all;
 ``damping_droppers`` add a dashpot between the two ends of the chosen droppers.
 Wire tensions are those at rest (``at_rest``) or those the droppers are designed for.
 """
