@@ -22,9 +22,9 @@ from .fem.assemble import constrain
 from .fem.dynamics import integrate
 from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
-from .fem.static import StaticState, design_dropper_lengths, equilibrium
+from .fem.static import StaticState, dropper_lengths, equilibrium
 from .model import Catenary, Pantograph, Scenario
-from .results import PantographResult, SimulationResult, StaticShape
+from .results import Elasticity, PantographResult, SimulationResult, StaticShape
 
 END_MARGIN_S = 0.3  # s of travel past the analysis section
 NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally stable, no numerical damping)
@@ -32,11 +32,7 @@ NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally
 
 def _static(catenary: Catenary, scenario: Scenario):
     mesh = build_mesh(catenary, scenario.element_length, scenario.messenger_element_length)
-    if catenary.dropper_lengths is not None:
-        lengths = np.tile(np.asarray(catenary.dropper_lengths, float), catenary.n_spans)
-    else:
-        lengths = design_dropper_lengths(catenary, mesh)
-    return mesh, equilibrium(catenary, mesh, lengths)
+    return mesh, equilibrium(catenary, mesh, dropper_lengths(catenary, mesh))
 
 
 def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
@@ -46,7 +42,8 @@ def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
                        x_messenger=mesh.x_messenger, z_messenger=state.q[mesh.dof_messenger],
                        dropper_x=mesh.dropper_x, dropper_lengths=state.dropper_lengths,
                        dropper_tensions=state.dropper_tensions, contact_height_at_droppers=state.q[dc],
-                       support_x=mesh.support_x, steady_arm_force=state.steady_arm_force)
+                       support_x=mesh.support_x, steady_arm_force=state.steady_arm_force, dropper_top=state.q[dm],
+                       stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)))
 
 
 def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> StaticShape:
@@ -54,6 +51,23 @@ def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> Static
     scenario = scenario or Scenario(speed=1.0)
     mesh, state = _static(catenary, scenario)
     return _shape(catenary, mesh, state)
+
+
+def static_elasticity(catenary: Catenary, scenario: Scenario | None = None, *, span: int | None = None,
+                      force: float = 100.0, spacing: float = 1.0) -> Elasticity:
+    """Static elasticity of ``catenary`` across ``span`` (1-based; default the central one):
+    contact-wire uplift per newton of an upward static ``force`` (N) at points at most
+    ``spacing`` m apart, dropper slack respected (physics.md: the designer's first check)."""
+    from .fem.elasticity import static_elasticity as _elasticity
+
+    span = catenary.n_spans // 2 + 1 if span is None else span
+    if not (isinstance(span, int) and 1 <= span <= catenary.n_spans):
+        raise InputError(field="span", reason=f"must be in [1, {catenary.n_spans}] (got {span!r})")
+    if not (isinstance(force, (int, float)) and math.isfinite(force) and 0 < force <= 1000):
+        raise InputError(field="force", reason=f"must be in (0, 1000] N (got {force!r})")
+    scenario = scenario or Scenario(speed=1.0)
+    mesh, state = _static(catenary, scenario)
+    return _elasticity(catenary, mesh, state, span=span, force=float(force), spacing=spacing)
 
 
 def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> SimulationResult:
@@ -70,7 +84,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
         raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
     first, last = scenario.spans_analysed(catenary.n_spans)
-    section = ((first - 1) * catenary.span_length, last * catenary.span_length)
+    supports = catenary.support_positions
+    section = (supports[first - 1], supports[last])
     x_start = 0.0  # the first support
     x_end = section[1] + END_MARGIN_S * v
     lead = (scenario.n_pantographs - 1) * scenario.pantograph_spacing

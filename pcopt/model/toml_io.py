@@ -18,7 +18,8 @@ Keys are the dataclass field names of :class:`Catenary`, :class:`Wire`, :class:`
 :class:`Pantograph`, :class:`PantographStage` and :class:`Scenario` (with ``speed_kmh`` for
 ``speed``). Without ``base`` every required field must be given; ``name`` defaults to the file
 stem. With a base, giving ``presag`` drops the base's ``dropper_lengths`` (and the reverse),
-likewise ``dropper_stiffness`` / ``dropper_axial_stiffness``. Any problem is an
+likewise ``dropper_stiffness`` / ``dropper_axial_stiffness``; listing ``[[catenary.spans]]``
+drops the base's repeated span (``span_length``, ``n_spans``, ``dropper_positions``, ...). Any problem is an
 :class:`InputError` naming the file, the dotted field and the reason.
 """
 from __future__ import annotations
@@ -46,6 +47,8 @@ else:  # pragma: no cover
 
 TABLES = ("catenary", "pantograph", "scenario")
 EXCLUSIVE = {Catenary: (("dropper_lengths", "presag"), ("dropper_stiffness", "dropper_axial_stiffness"))}
+# with a base, listing ``spans`` drops the base's repeated span (kept only where the table gives it)
+REPLACES = {Catenary: {"spans": ("span_length", "n_spans", "dropper_positions", "dropper_lengths", "presag")}}
 SCENARIO_KEYS = ("speed_kmh",) + tuple(f.name for f in dataclasses.fields(Scenario) if f.name != "speed")
 
 
@@ -82,7 +85,16 @@ def load(path: str | Path) -> ModelFile:
         raise InputError(field="file", reason="not found", source=str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(field="file", reason=f"cannot be read ({exc})", source=str(path)) from None
-    return loads(text, source=str(path), name=path.stem)
+    return _resolve_paths(loads(text, source=str(path), name=path.stem), path.parent)
+
+
+def _resolve_paths(model: ModelFile, folder: Path) -> ModelFile:
+    """A relative ``catenary.irregularity.profile_csv`` is read from the model file's folder."""
+    irr = model.catenary.irregularity if model.catenary is not None else None
+    if irr is None or irr.profile_csv is None or Path(irr.profile_csv).is_absolute():
+        return model
+    irr = dataclasses.replace(irr, profile_csv=str(folder / irr.profile_csv))
+    return dataclasses.replace(model, catenary=dataclasses.replace(model.catenary, irregularity=irr))
 
 
 def loads(text: str, *, source: str = "<model>", name: str = "model") -> ModelFile:
@@ -154,6 +166,9 @@ def _load_dataclass(cls, table: dict, path: str, base=None):
         for group in EXCLUSIVE.get(cls, ()):
             if any(k in table for k in group):
                 values.update({k: None for k in group if k not in table})
+        for key, dropped in REPLACES.get(cls, {}).items():
+            if key in table:
+                values.update({k: None for k in dropped if k not in table})
         build = lambda: dataclasses.replace(base, **values)  # noqa: E731
     else:
         for f in dataclasses.fields(cls):
@@ -231,4 +246,7 @@ def _syntax_field(text: str, message: str) -> str:
 
 if __name__ == "__main__":  # python -m pcopt.model.toml_io NAME  ->  a model file to start from
     builtin = sys.argv[1] if len(sys.argv) > 1 else "benchmark"
-    print(dump(catenary=builtin_catenary(builtin), pantograph=builtin_pantograph(builtin)), end="")
+    from .builtins import PANTOGRAPHS
+
+    pantograph = builtin_pantograph(builtin) if builtin in PANTOGRAPHS else None
+    print(dump(catenary=builtin_catenary(builtin), pantograph=pantograph), end="")
