@@ -92,6 +92,16 @@ class SimulationResult:
 
 
 @dataclass(frozen=True, kw_only=True)
+class QuasiStaticContact:
+    """What a slowly moving contact point meets over the analysis section, from the static state."""
+
+    mean_height: float  # m, mean static contact-wire height along the section
+    reference_height: float  # m, static contact-wire height at the first support (the pantograph's reference)
+    mean_elasticity: float  # m/N, mean static uplift per newton of a point force along the section
+    wave_speed: float  # m/s, contact-wire wave speed at rest
+
+
+@dataclass(frozen=True, kw_only=True)
 class Elasticity:
     """Static elasticity across one span: contact-wire uplift per newton of an upward point force."""
 

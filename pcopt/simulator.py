@@ -24,7 +24,7 @@ from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
 from .fem.static import StaticState, dropper_lengths, equilibrium
 from .model import Catenary, Pantograph, Scenario
-from .results import Elasticity, PantographResult, SimulationResult, StaticShape
+from .results import Elasticity, PantographResult, QuasiStaticContact, SimulationResult, StaticShape
 
 END_MARGIN_S = 0.3  # s of travel past the analysis section
 NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally stable, no numerical damping)
@@ -70,6 +70,25 @@ def static_elasticity(catenary: Catenary, scenario: Scenario | None = None, *, s
     return _elasticity(catenary, mesh, state, span=span, force=float(force), spacing=spacing)
 
 
+def analysis_section(catenary: Catenary, scenario: Scenario) -> tuple[float, float]:
+    """(start, end) in m of the scenario's analysis spans on ``catenary``."""
+    first, last = scenario.spans_analysed(catenary.n_spans)
+    supports = catenary.support_positions
+    return supports[first - 1], supports[last]
+
+
+def quasi_static_contact(catenary: Catenary, scenario: Scenario) -> QuasiStaticContact:
+    """Mean static height and mean elasticity of the contact wire over the analysis section (see
+    :mod:`pcopt.fem.response`): what predicts the mean contact force before a simulation."""
+    from .fem.response import mean_contact_response
+
+    mesh, state = _static(catenary, scenario)
+    height, elasticity = mean_contact_response(mesh, state, analysis_section(catenary, scenario))
+    return QuasiStaticContact(mean_height=height, mean_elasticity=elasticity,
+                              reference_height=float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]),
+                              wave_speed=catenary.wave_speed())
+
+
 def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> SimulationResult:
     """Simulate ``scenario.n_pantographs`` copies of ``pantograph`` running along ``catenary``.
 
@@ -83,9 +102,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     if v >= c:
         raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
-    first, last = scenario.spans_analysed(catenary.n_spans)
-    supports = catenary.support_positions
-    section = (supports[first - 1], supports[last])
+    first, _ = scenario.spans_analysed(catenary.n_spans)
+    section = analysis_section(catenary, scenario)
     x_start = 0.0  # the first support
     x_end = section[1] + END_MARGIN_S * v
     lead = (scenario.n_pantographs - 1) * scenario.pantograph_spacing

@@ -36,10 +36,10 @@ from pcopt.model.pantograph import PantographStage
 from pcopt.errors import InputError, PcoptError
 from pcopt.evaluation import Constraint, Objective, Outcome
 from pcopt.problem import Problem
-from pcopt.simulator import simulate
+from pcopt.simulator import quasi_static_contact, simulate
 from pcopt.standards import mean_force_window, target_mean_force
 
-from .cp22_uplift import run_on_target
+from .cp22_uplift import predicted_uplift, run_on_target
 from .cp22_settings import (BASELINE, HALF_SPAN, KNOWN, UPLIFT_MODES, _err, _number, active_names, build_variables,
                             number_list)
 
@@ -69,7 +69,7 @@ def _tag(speed_kmh: float) -> str:
 
 class CatenaryPantograph22(Problem):
     name = "catenary_pantograph22"
-    simulator_version = f"{SIMULATOR_VERSION}/cp22-2"  # problem revision 2: the uplift is tuned in target mode
+    simulator_version = f"{SIMULATOR_VERSION}/cp22-3"  # revision 3: target-mode tuning starts from a predicted uplift
 
     def __init__(self, *, settings=None):
         super().__init__(settings=settings)
@@ -188,7 +188,10 @@ class CatenaryPantograph22(Problem):
         def mean(run_):
             return run_[2].pantographs[0].stats.mean
 
-        last, _, n_runs = run_on_target(run, mean, target_mean_force(speed_kmh))
+        catenary, pantograph, scenario = self.models(x, speed_kmh)
+        contact = quasi_static_contact(catenary, scenario)
+        last, _, n_runs = run_on_target(run, mean, target_mean_force(speed_kmh), predict=lambda aim: predicted_uplift(
+            aim, pantograph, scenario.speed, contact, scenario.contact_stiffness))
         return (*last, n_runs)
 
     def _evaluate(self, x) -> Outcome:

@@ -27,10 +27,10 @@ from pcopt.errors import PcoptError
 from pcopt.model import Scenario
 from pcopt.model.paths import replace_at, value_at
 from pcopt.problem import Constraint, Objective, Outcome, Problem, Variable
-from pcopt.simulator import simulate
+from pcopt.simulator import quasi_static_contact, simulate
 from pcopt.standards import target_mean_force
 
-from .cp22_uplift import run_on_target
+from .cp22_uplift import predicted_uplift, run_on_target
 from .model_settings import (UPLIFT_MODES, err, known_keys_check, load_model, number, parse_measures,
                              parse_scenarios, parse_variables)
 
@@ -127,8 +127,10 @@ class ModelProblem(Problem):
 
         if self.uplift == "model":
             return run(pantograph.static_uplift), pantograph.static_uplift, 1
+        contact = quasi_static_contact(catenary, scenario)
         result, uplift, n_runs = run_on_target(run, lambda r: r.pantographs[0].stats.mean,
-                                               target_mean_force(point.speed_kmh))
+                                               target_mean_force(point.speed_kmh), predict=lambda aim: predicted_uplift(
+                                                   aim, pantograph, scenario.speed, contact, scenario.contact_stiffness))
         return result, uplift, n_runs
 
     def _aggregate(self, spec, results, worst: str) -> float:

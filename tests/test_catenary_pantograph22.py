@@ -12,7 +12,7 @@ from pcopt.evaluation import Status
 from pcopt.problem import make_problem
 from pcopt.problems import catenary_pantograph22 as cp22
 from pcopt.problems.cp22_uplift import TARGET_TOLERANCE
-from pcopt.results import ContactForceStats, StaticShape
+from pcopt.results import ContactForceStats, QuasiStaticContact, StaticShape
 from pcopt.standards import mean_force_window, target_mean_force
 
 NAMES = ["d1", "d2", "d3", "d4", "d5", "L1", "L2", "L3", "L4", "L5", "T_cw", "T_mw", "F_static", "m_frame", "m_upper",
@@ -60,6 +60,9 @@ def fake(monkeypatch):
     def install(**kw):
         sim = FakeSimulator(**kw)
         monkeypatch.setattr(cp22, "simulate", sim)
+        # a flat, rigid line: the predicted first uplift of target mode is the aim itself
+        flat = QuasiStaticContact(mean_height=0.0, reference_height=0.0, mean_elasticity=0.0, wave_speed=1e9)
+        monkeypatch.setattr(cp22, "quasi_static_contact", lambda catenary, scenario: flat)
         return sim
     return install
 

@@ -38,3 +38,49 @@ def test_mean_lands_below_the_target(mean_of_uplift, runs):
 def test_a_mean_that_ignores_the_uplift_stops_after_the_budget():
     mean, n_runs = tune(lambda f: 80.0)
     assert n_runs == MAX_TUNING_RUNS and mean == 80.0  # reported as it is; the Fm_high constraint says the rest
+
+
+def _forward_mean(uplift, k, elasticity, sag, k_c, speed, c):
+    """The quasi-static mean force the rule inverts, solved directly for F."""
+    e = elasticity / (1.0 - (speed / c) ** 2)
+    return (uplift * (1.0 + k / k_c) - k * sag) / (1.0 + k * e + k / k_c)
+
+
+def test_predicted_uplift_inverts_the_quasi_static_force_balance():
+    from pcopt.model import builtin_pantograph
+    from pcopt.problems.cp22_uplift import predicted_uplift, series_stiffness
+    from pcopt.results import QuasiStaticContact
+
+    pantograph = builtin_pantograph("benchmark")
+    k = series_stiffness(pantograph)
+    assert k == pytest.approx(1.0 / (1 / 160.0 + 1 / 15500.0 + 1 / 7000.0))
+    rigid = QuasiStaticContact(mean_height=0.0, reference_height=0.0, mean_elasticity=0.0, wave_speed=1e9)
+    assert predicted_uplift(TARGET, pantograph, 40.0, rigid, 50e3) == pytest.approx(TARGET)
+    sagging = QuasiStaticContact(mean_height=-0.03, reference_height=0.0, mean_elasticity=3e-4, wave_speed=127.0)
+    uplift = predicted_uplift(TARGET, pantograph, 44.4, sagging, 50e3)
+    assert _forward_mean(uplift, k, 3e-4, -0.03, 50e3, 44.4, 127.0) == pytest.approx(TARGET, rel=1e-12)
+    assert uplift < TARGET  # a sagging wire lowers the head: the frame spring pushes more
+
+
+def test_target_mode_needs_one_run_per_speed_as_a_rule():
+    """The predicted first uplift lands the real mean in the band on the benchmark and on random
+    catenary designs (the variables of pssa_80_160kmh) at 80 and 160 km/h."""
+    import numpy as np
+
+    from pcopt.problem import make_problem
+
+    names = ["d1", "d2", "d3", "d4", "d5", "L1", "L2", "L3", "L4", "L5", "T_cw", "T_mw"]
+    problem = make_problem("catenary_pantograph22", {"speeds_kmh": [80, 160], "uplift": "target", "variables": names})
+    rng = np.random.default_rng(7)
+    designs = [problem.reference_design()] + [problem.lower + rng.random(problem.n_var) * (problem.upper - problem.lower)
+                                              for _ in range(2)]
+    runs = []
+    for x in designs:
+        ev = problem.evaluate(x)
+        assert ev.status.value == "ok", ev.error
+        for tag, v in (("80kmh", 80), ("160kmh", 160)):
+            from pcopt.standards import target_mean_force
+
+            assert target_mean_force(v) - 2 * TARGET_TOLERANCE <= ev.metrics[f"mean_{tag}"] <= target_mean_force(v)
+            runs.append(ev.metrics[f"runs_{tag}"])
+    assert runs == [1.0] * len(runs)

@@ -19,7 +19,7 @@ from .mesh import Mesh
 from .static import StaticState
 
 
-def _hermite(x_nodes: np.ndarray, dof_contact: np.ndarray, x: float):
+def contact_point(x_nodes: np.ndarray, dof_contact: np.ndarray, x: float):
     """DOFs and shape values of the contact-wire point at x (m)."""
     lo = min(max(int(np.searchsorted(x_nodes, x, side="right")) - 1, 0), len(x_nodes) - 2)
     h = x_nodes[lo + 1] - x_nodes[lo]
@@ -60,6 +60,6 @@ def static_elasticity(catenary: Catenary, mesh: Mesh, state: StaticState, *, spa
     """e(x) (m/N) across ``span`` (1-based) at points at most ``spacing`` m apart, supports included."""
     a, b = mesh.support_x[span - 1], mesh.support_x[span]
     xs = np.linspace(a, b, int(np.ceil((b - a) / spacing - 1e-9)) + 1)
-    e = np.array([_uplift(state, *_hermite(mesh.x_contact, mesh.dof_contact, float(x)), force,
+    e = np.array([_uplift(state, *contact_point(mesh.x_contact, mesh.dof_contact, float(x)), force,
                           catenary.tension_only_droppers) for x in xs])
     return Elasticity(x=xs, uplift_per_newton=e, force=force, span=span)
