@@ -10,11 +10,11 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 from .errors import require
 
-__all__ = ["Variable", "Objective", "Constraint", "Status", "Evaluation", "Outcome"]
+__all__ = ["Variable", "Objective", "Constraint", "Status", "Evaluation", "Outcome", "PartResult"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -91,3 +91,14 @@ class Outcome:
     objectives: Sequence[float]
     constraints: Sequence[float] = ()
     metrics: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PartResult:
+    """One independent piece of an evaluation (e.g. one scenario's simulation), the unit of
+    parallel work: the problem's value for it, or the reason it failed."""
+
+    index: int
+    value: Any = None
+    error: str | None = None
+    wall_s: float = 0.0

@@ -1,7 +1,9 @@
 """The measure catalogue: named numbers read off a :class:`SimulationResult`, for problems posed
 as data (objectives and constraints written in a study file).
 
-A measure is evaluated for one pantograph in one analysis window of one simulation:
+A measure is evaluated for one pantograph in one analysis window of one simulation, read off
+its :class:`RunSummary` (the few numbers of a :class:`SimulationResult` the catalogue needs, small
+enough to return from a worker):
 
 ==================  =====  =====================================================================
 name                unit   what
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from .errors import InputError
-from .results import SimulationResult
+from .results import ContactForceStats, SimulationResult
 from .standards import target_mean_force
 
 WINDOWS = ("analysis",)
@@ -36,21 +38,33 @@ PANTOGRAPH_CHOICES = ("leading", "trailing", "any")
 
 
 @dataclass(frozen=True, kw_only=True)
+class RunSummary:
+    """What the catalogue reads of one simulation."""
+
+    speed: float  # m/s
+    stats: tuple[ContactForceStats, ...]  # per pantograph, leading first, over the analysis section
+    max_uplift: float  # m, largest contact-wire uplift at a support in the analysis section
+
+    @classmethod
+    def of(cls, result: SimulationResult) -> "RunSummary":
+        return cls(speed=result.speed, stats=tuple(p.stats for p in result.pantographs), max_uplift=result.max_uplift)
+
+
+@dataclass(frozen=True, kw_only=True)
 class MeasureDefinition:
     name: str
     unit: str
-    read: Callable[[SimulationResult, int], float]  # (result, pantograph index) -> value
+    read: Callable[[RunSummary, int], float]  # (run, pantograph index) -> value
 
 
-def _stat(name: str) -> Callable[[SimulationResult, int], float]:
-    return lambda result, p: float(getattr(result.pantographs[p].stats, name))
+def _stat(name: str) -> Callable[[RunSummary, int], float]:
+    return lambda run, p: float(getattr(run.stats[p], name))
 
 
 CATALOGUE: dict[str, MeasureDefinition] = {d.name: d for d in (
     MeasureDefinition(name="mean", unit="N", read=_stat("mean")),
     MeasureDefinition(name="std", unit="N", read=_stat("std")),
-    MeasureDefinition(name="F_d", unit="N", read=lambda r, p: abs(r.pantographs[p].stats.mean
-                                                                  - target_mean_force(r.speed * 3.6))),
+    MeasureDefinition(name="F_d", unit="N", read=lambda r, p: abs(r.stats[p].mean - target_mean_force(r.speed * 3.6))),
     MeasureDefinition(name="max", unit="N", read=_stat("max")),
     MeasureDefinition(name="min", unit="N", read=_stat("min")),
     MeasureDefinition(name="stat_max", unit="N", read=_stat("stat_max")),
@@ -85,11 +99,11 @@ def pantograph_indices(selector: str | int, n_pantographs: int) -> tuple[int, ..
                                                 f"1..{n_pantographs} (got {selector!r})")
 
 
-def select(result: SimulationResult, name: str, selector: str | int, window: str, *, worst: str = "max") -> float:
+def select(run: RunSummary, name: str, selector: str | int, window: str, *, worst: str = "max") -> float:
     """Measure ``name`` of the pantographs ``selector`` names in ``window``; several are reduced to the
     worst (``worst`` = "max" or "min")."""
     if window not in WINDOWS:
         raise InputError(field="window", reason=f"unknown window {window!r}; choose from {list(WINDOWS)}")
     read = definition(name).read
-    values = [read(result, p) for p in pantograph_indices(selector, len(result.pantographs))]
+    values = [read(run, p) for p in pantograph_indices(selector, len(run.stats))]
     return max(values) if worst == "max" else min(values)

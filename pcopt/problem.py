@@ -2,21 +2,22 @@
 
 A problem turns a design vector into objectives and constraints (g <= 0 is feasible). It
 never caches, parallelises or stores: the :mod:`pcopt.evaluator` does that. Subclasses fill
-``_evaluate``; the public :meth:`Problem.evaluate` times it and wraps the outcome.
+``_evaluate`` (or, to be split into parts the evaluator runs in parallel, ``_evaluate_part`` and
+``_combine``); the public :meth:`Problem.evaluate` times it and wraps the outcome.
 """
 from __future__ import annotations
 
 import importlib
 import math
 import time
-from abc import ABC, abstractmethod
+from abc import ABC
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
 from .errors import InputError, PcoptError, require
 # the value types live in a ground module; re-exported here for plug-ins written against pcopt.problem
-from .evaluation import Constraint, Evaluation, Objective, Outcome, Status, Variable
+from .evaluation import Constraint, Evaluation, Objective, Outcome, PartResult, Status, Variable
 
 if TYPE_CHECKING:  # the simulator (numba) is imported only by a problem that simulates
     from .model import Catenary, Pantograph, Scenario
@@ -77,14 +78,56 @@ class Problem(ABC):
     def evaluate(self, x: Sequence[float]) -> Evaluation:
         """Evaluate ``x``; a :class:`PcoptError` (unphysical input, diverged run) becomes a FAILED evaluation."""
         x = tuple(float(v) for v in x)
+        if self.has_parts:
+            return self.combine(x, [self.evaluate_part(x, i) for i in range(self.n_parts(x))])
         start = time.perf_counter()
         try:
             outcome = self._evaluate(np.asarray(x))
         except PcoptError as exc:
             return self.failed(x, str(exc), wall_s=time.perf_counter() - start)
+        return self._evaluation(x, outcome, time.perf_counter() - start)
+
+    # -- parts: the independent simulations of one evaluation, the evaluator's unit of parallel work --
+    @property
+    def has_parts(self) -> bool:
+        """True when the problem splits an evaluation into parts (it fills ``_evaluate_part`` and ``_combine``)."""
+        return type(self)._evaluate_part is not Problem._evaluate_part
+
+    def n_parts(self, x: Sequence[float]) -> int:
+        """How many independent parts an evaluation of ``x`` is made of (1 unless the problem splits)."""
+        return 1
+
+    def evaluate_part(self, x: Sequence[float], index: int) -> PartResult:
+        """Part ``index`` of the evaluation of ``x``; a :class:`PcoptError` becomes a failed part with its reason."""
+        start = time.perf_counter()
+        try:
+            value = self._evaluate_part(np.asarray(x, dtype=float), index)
+        except PcoptError as exc:
+            return PartResult(index=index, error=str(exc), wall_s=time.perf_counter() - start)
+        return PartResult(index=index, value=value, wall_s=time.perf_counter() - start)
+
+    def combine(self, x: Sequence[float], parts: Sequence[PartResult]) -> Evaluation:
+        """The evaluation of ``x`` from all its parts (any order): FAILED with the reason of the first failed part."""
+        x = tuple(float(v) for v in x)
+        parts = sorted(parts, key=lambda part: part.index)
+        wall_s = sum(part.wall_s for part in parts)
+        for part in parts:
+            if part.error is not None:
+                return self.failed(x, f"part {part.index + 1} of {len(parts)} ({self.part_name(part.index)}): "
+                                      f"{part.error}", wall_s=wall_s)
+        try:
+            outcome = self._combine(np.asarray(x), [part.value for part in parts])
+        except PcoptError as exc:
+            return self.failed(x, str(exc), wall_s=wall_s)
+        return self._evaluation(x, outcome, wall_s)
+
+    def part_name(self, index: int) -> str:
+        """What part ``index`` is, for failure reasons (e.g. its scenario)."""
+        return f"part {index + 1}"
+
+    def _evaluation(self, x: tuple[float, ...], outcome: Outcome, wall_s: float) -> Evaluation:
         objectives = tuple(float(v) for v in outcome.objectives)
         constraints = tuple(float(v) for v in outcome.constraints)
-        wall_s = time.perf_counter() - start
         if not all(math.isfinite(v) for v in objectives + constraints):
             return self.failed(x, f"non-finite objective or constraint: {objectives} {constraints}", wall_s=wall_s)
         return Evaluation(x=x, objectives=objectives, constraints=constraints,
@@ -124,10 +167,18 @@ class Problem(ABC):
 
         return simulate(*models)
 
-    # -- hook -------------------------------------------------------------------------
-    @abstractmethod
+    # -- hooks: fill _evaluate, or _evaluate_part and _combine -------------------------------
     def _evaluate(self, x: np.ndarray) -> Outcome:
         """Objectives, constraints and metrics of the design ``x`` (in the variables' units)."""
+        raise NotImplementedError(f"{type(self).__name__} fills neither _evaluate nor _evaluate_part")
+
+    def _evaluate_part(self, x: np.ndarray, index: int) -> Any:
+        """The value of part ``index`` of design ``x`` (picklable: it returns from a worker)."""
+        raise NotImplementedError
+
+    def _combine(self, x: np.ndarray, values: Sequence[Any]) -> Outcome:
+        """Objectives, constraints and metrics from the values of all parts, in part order."""
+        raise NotImplementedError
 
 
 # -- registry ---------------------------------------------------------------------------

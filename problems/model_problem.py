@@ -133,9 +133,9 @@ class ModelProblem(Problem):
                                                    aim, pantograph, scenario.speed, contact, scenario.contact_stiffness))
         return result, uplift, n_runs
 
-    def _aggregate(self, spec, results, worst: str) -> float:
-        values = [measures.select(r, spec.measure, spec.pantograph, spec.window, worst=worst)
-                  for point, (r, _, _) in zip(self.scenarios, results)
+    def _aggregate(self, spec, runs, worst: str) -> float:
+        values = [measures.select(run, spec.measure, spec.pantograph, spec.window, worst=worst)
+                  for point, (run, _, _) in zip(self.scenarios, runs)
                   if spec.speeds_kmh is None or point.speed_kmh in spec.speeds_kmh]
         if spec.aggregate == "max":
             return max(values)
@@ -145,23 +145,32 @@ class ModelProblem(Problem):
             return float(np.dot(spec.weights, values))
         return float(np.mean(values))
 
-    def combine(self, results) -> Outcome:
-        """Objectives, constraints and metrics from the scenarios' (result, uplift, runs), in scenario order."""
-        objectives = [self._aggregate(m, results, "max") for m in self.objective_specs]
+    # -- parts: one per scenario, run in parallel by the evaluator ---------------------------------
+    def n_parts(self, x) -> int:
+        return len(self.scenarios)
+
+    def part_name(self, index: int) -> str:
+        return f"scenario {self.scenarios[index].tag}"
+
+    def _evaluate_part(self, x, index):
+        """(RunSummary, static uplift used, number of simulations) of scenario ``index``."""
+        result, uplift, n_runs = self.run_scenario(x, self.scenarios[index])
+        return measures.RunSummary.of(result), uplift, n_runs
+
+    def _combine(self, x, runs) -> Outcome:
+        """Objectives, constraints and metrics from every scenario's (RunSummary, uplift, runs), in scenario order."""
+        objectives = [self._aggregate(m, runs, "max") for m in self.objective_specs]
         constraints = []
         for m in self.constraint_specs:
             if m.upper is not None:
-                constraints.append(self._aggregate(m, results, "max") - m.upper)
+                constraints.append(self._aggregate(m, runs, "max") - m.upper)
             if m.lower is not None:
-                constraints.append(m.lower - self._aggregate(m, results, "min"))
+                constraints.append(m.lower - self._aggregate(m, runs, "min"))
         metrics: dict[str, float] = {}
-        for point, (result, uplift, n_runs) in zip(self.scenarios, results):
-            for p, pan in enumerate(result.pantographs):
-                metrics.update({f"{k}_{point.tag}_p{p + 1}": v for k, v in pan.stats.as_dict().items()})
-            metrics[f"uplift_mm_{point.tag}"] = 1000.0 * result.max_uplift
+        for point, (run, uplift, n_runs) in zip(self.scenarios, runs):
+            for p, stats in enumerate(run.stats):
+                metrics.update({f"{k}_{point.tag}_p{p + 1}": v for k, v in stats.as_dict().items()})
+            metrics[f"uplift_mm_{point.tag}"] = 1000.0 * run.max_uplift
             if self.uplift == "target":
                 metrics.update({f"static_uplift_{point.tag}": uplift, f"runs_{point.tag}": float(n_runs)})
         return Outcome(objectives=objectives, constraints=constraints, metrics=metrics)
-
-    def _evaluate(self, x) -> Outcome:
-        return self.combine([self.run_scenario(x, point) for point in self.scenarios])
