@@ -7,9 +7,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from .errors import InputError
+from .filters import butter_lowpass_sos, sosfiltfilt
 from .model.catenary import Catenary
 from .results import ContactForceStats, WaveIndicators
 
@@ -37,10 +37,10 @@ def lowpass(signal, dt: float, cutoff_hz: float) -> np.ndarray:
         raise InputError(field="signal", reason="contains NaN or infinite values")
     if x.size < 2:
         return x.copy()
-    sos = butter(FILTER_ORDER, cutoff_hz, btype="low", fs=1.0 / dt, output="sos")
+    sos = butter_lowpass_sos(FILTER_ORDER, cutoff_hz, 1.0 / dt)  # = scipy.signal.butter(..., output="sos")
     default_pad = 3 * (2 * sos.shape[0] + 1)
     padlen = min(x.size - 1, max(default_pad, int(math.ceil(1.0 / (cutoff_hz * dt)))))
-    return np.asarray(sosfiltfilt(sos, x, padtype="odd", padlen=padlen))
+    return sosfiltfilt(sos, x, padlen)  # = scipy.signal.sosfiltfilt(sos, x, padtype="odd", padlen=padlen)
 
 
 def contact_force_stats(force_raw, force_filtered, mask) -> ContactForceStats:
