@@ -119,7 +119,10 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                     init.active.copy(), init.slack.copy(), force, xs, dropper, sup_dofs.copy(), uplift,
                     catenary.tension_only_droppers)
     if bad >= 0:
-        raise SimulationError("the time integration diverged (non-finite or runaway state)",
+        from .checks import divergence_causes
+
+        raise SimulationError("the time integration diverged (non-finite or runaway state); " + divergence_causes(
+                              speed_ratio=v / c, static_uplift_n=pantograph.static_uplift, dt=dt),
                               time=bad * dt, position=float(x0[-1] + v * bad * dt))
     t = np.arange(n_steps + 1) * dt
     results = []

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import pcopt
+import pcopt.cli.jit
 import pcopt.simulator
 from pcopt.cli import main
 from pcopt.metrics import contact_force_stats, lowpass, wave_indicators
@@ -25,8 +26,8 @@ from pcopt.results import ContactForceStats, PantographResult, SimulationResult,
 from pcopt.standards import QUANTITIES
 
 STAT_KEYS = {"mean", "std", "stat_max", "stat_min", "max", "min", "contact_loss_pct"}
-TOP_KEYS = {"speed_kmh", "wall_s", "pantographs", "max_uplift_mm", "wave"}
-WAVE_KEYS = {"wave_speed", "reflection", "doppler", "amplification", "speed_ratio"}
+TOP_KEYS = {"speed_kmh", "wall_s", "jit_s", "pantographs", "max_uplift_mm", "wave"}
+WAVE_KEYS = {"wave_speed_kmh", "reflection", "doppler", "amplification", "speed_ratio"}
 
 
 def _stand_in_result(catenary, pantograph, scenario, *, mean=115.0, amplitude=40.0, uplift=0.057) -> SimulationResult:
@@ -64,6 +65,7 @@ def stand_in(monkeypatch):
         return _stand_in_result(catenary, pantograph, scenario, **kwargs)
 
     monkeypatch.setattr(pcopt.simulator, "simulate", simulate)
+    monkeypatch.setattr(pcopt.cli.jit, "warm_up", lambda command: 0.25)  # no kernels to load for a stand-in
     return calls
 
 
@@ -87,7 +89,8 @@ def test_simulate_json_is_exactly_one_object_with_the_documented_keys(stand_in, 
     assert data["wall_s"] == 0.4321
     assert data["max_uplift_mm"] == pytest.approx(57.0)
     assert set(data["wave"]) == WAVE_KEYS
-    assert data["wave"]["wave_speed"] == pytest.approx(math.sqrt(20e3 / 1.35))
+    assert data["wave"]["wave_speed_kmh"] == pytest.approx(3.6 * math.sqrt(20e3 / 1.35))
+    assert data["jit_s"] == 0.25
     assert len(data["pantographs"]) == 2 and all(set(p) == STAT_KEYS for p in data["pantographs"])
     (catenary, pantograph, scenario), = stand_in
     assert catenary.name == pantograph.name == "en50318-2002"
@@ -181,7 +184,7 @@ BAD_FILES = {
     "non-positive tension": ("[catenary.contact_wire]\ntension = -22000.0\n", "catenary.contact_wire.tension", "must be > 0"),
     "non-positive messenger tension": ("[catenary.messenger_wire]\ntension = 0\n", "catenary.messenger_wire.tension",
                                        "must be > 0"),
-    "non-positive speed": ("[scenario]\nspeed_kmh = 0\n", "scenario.speed", "must be > 0"),
+    "non-positive speed": ("[scenario]\nspeed_kmh = 0\n", "scenario.speed_kmh", "must be > 0"),
     "dropper outside the span": (
         "[scenario]\nspeed_kmh = 200\n", "catenary.dropper_positions[8]", "outside the span"),
     "dropper longer than the encumbrance": (
@@ -254,7 +257,9 @@ def test_real_simulate_json(capsys):
     assert stats["stat_max"] == pytest.approx(stats["mean"] + 3 * stats["std"])
     assert stats["min"] <= stats["mean"] <= stats["max"] and stats["std"] > 0
     assert 0 < data["wall_s"] < 60
-    assert data["wave"] == pytest.approx(wave_indicators(builtin_catenary("en50318-2002"), 250 / 3.6).as_dict())
+    wave = wave_indicators(builtin_catenary("en50318-2002"), 250 / 3.6).as_dict()
+    wave["wave_speed_kmh"] = 3.6 * wave.pop("wave_speed")
+    assert data["wave"] == pytest.approx(wave)
 
 
 def test_real_validate_in_a_subprocess(tmp_path):

@@ -125,7 +125,7 @@ def test_example_model_file_loads():
     ("[scenario]\nspeed = 80.0\n", "scenario.speed", "speed_kmh"),
     ("[scenario]\ndt = 'fast'\n", "scenario.dt", "expected a number"),
     ("[scenario]\ndt = 0.5\n", "scenario.dt", "must be in (0, 0.01]"),
-    ("[scenario]\nspeed_kmh = -250\n", "scenario.speed", "must be > 0"),
+    ("[scenario]\nspeed_kmh = -250\n", "scenario.speed_kmh", "must be > 0"),
 ])
 def test_bad_files_name_file_field_and_reason(tmp_path, text, field, reason):
     error = _error(tmp_path, text)

@@ -18,7 +18,10 @@ COMMAND_MODULES = ("simulate", "static", "study", "plot")
 def build_parser() -> argparse.ArgumentParser:
     from importlib import import_module
 
+    from .. import __version__
+
     parser = argparse.ArgumentParser(prog="pcopt", description="Pantograph-catenary simulation and design optimisation")
+    parser.add_argument("--version", action="version", version=f"pcopt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
@@ -40,8 +43,8 @@ def main(argv: list[str] | None = None) -> int:
     except PcoptError as exc:
         print(f"pcopt {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"pcopt {args.command}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # a command may say how to go on (``pcopt study``: re-run to resume)
+        print(f"pcopt {args.command}: {exc or 'interrupted'}", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader went away (``pcopt show | head``): stop quietly, as the shell tools do
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that the exit flush cannot fail again

@@ -14,7 +14,7 @@ from ..model.builtins import CATENARIES, PANTOGRAPHS
 from ..model.toml_io import ModelFile, load
 
 DEFAULT_MODEL = "en50318-2002"  # built-in catenary and pantograph when neither the file nor an option names one
-OPTION_OF = {"speed": "--speed", "n_pantographs": "--pantographs", "pantograph_spacing": "--spacing",
+OPTION_OF = {"speed": "--speed", "speed_kmh": "--speed", "n_pantographs": "--pantographs", "pantograph_spacing": "--spacing",
              "static_uplift": "--uplift"}
 
 
@@ -43,8 +43,10 @@ def add_parsers(subparsers) -> None:
 
 
 def run_simulate(args: argparse.Namespace) -> int:
+    from .. import checks
     from ..metrics import wave_indicators
     from ..simulator import simulate
+    from .jit import warm_up
 
     model = load(args.model) if args.model else ModelFile(source="<command line>")
     catenary = _pick(model.catenary, args.catenary, builtin_catenary, "catenary", model.source)
@@ -55,19 +57,30 @@ def run_simulate(args: argparse.Namespace) -> int:
         raise InputError(field="--speed", reason="required (or set scenario.speed_kmh in MODEL.toml)")
     overrides = {k: v for k, v in (("n_pantographs", args.pantographs), ("pantograph_spacing", args.spacing)) if v is not None}
     scenario = _from_options(lambda: model.scenario(args.speed, **overrides))
+    speed_field = dict(field="scenario.speed_kmh", source=model.source) if args.speed is None else dict(field="--speed")
     try:
-        wave_indicators(catenary, scenario.speed)  # the catenary barrier, before any work
+        wave = wave_indicators(catenary, scenario.speed)  # the catenary barrier, before any work
     except InputError as exc:
-        if args.speed is None:
-            raise InputError(field="scenario.speed_kmh", reason=exc.reason, source=model.source) from None
-        raise InputError(field="--speed", reason=exc.reason) from None
+        raise InputError(reason=exc.reason, **speed_field) from None
+    warnings = checks.check_speed_ratio(wave.speed_ratio, **speed_field)
+    warnings += checks.check_static_uplift(pantograph.static_uplift)
+    try:
+        scenario.spans_analysed(catenary.n_spans)  # before any work
+    except InputError as exc:
+        raise _addressed(exc, model, given=overrides) from None
     plot_path = _plot_path(args.plot)
+    _warn(warnings)
 
-    result = simulate(catenary, pantograph, scenario)
+    jit_s = warm_up("simulate")  # so that wall_s does not count loading or compiling the kernels
+    try:
+        result = simulate(catenary, pantograph, scenario)
+    except InputError as exc:
+        raise _addressed(exc, model, given=overrides) from None
+    _warn(checks.check_support_uplift(result.max_uplift))
     if args.json:
-        print(json.dumps(simulation_json(result), allow_nan=False))
+        print(json.dumps(simulation_json(result, jit_s=jit_s), allow_nan=False))
     else:
-        print(simulation_summary(result, catenary, pantograph, scenario))
+        print(simulation_summary(result, catenary, pantograph, scenario, jit_s=jit_s))
     if plot_path is not None:
         try:
             from ..plots.force import plot_simulation
@@ -78,6 +91,11 @@ def run_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warn(warnings: list[str]) -> None:
+    for text in warnings:
+        print(f"pcopt simulate: warning: {text}", file=sys.stderr)
+
+
 def run_validate(args: argparse.Namespace) -> int:
     from ..standards import validate_en50318
 
@@ -86,11 +104,14 @@ def run_validate(args: argparse.Namespace) -> int:
     return 0 if report.passed else 1
 
 
-def simulation_json(result) -> dict:
-    """The ``--json`` object: speed (km/h), wall time (s), statistics per pantograph (N), uplift (mm), wave."""
-    return {"speed_kmh": round(result.speed / KMH, 9), "wall_s": result.wall_s,
+def simulation_json(result, *, jit_s: float = 0.0) -> dict:
+    """The ``--json`` object: speed (km/h), wall time and kernel loading/compiling time (s),
+    statistics per pantograph (N), uplift (mm), wave indicators (wave speed in km/h)."""
+    wave = result.wave.as_dict()
+    wave = {"wave_speed_kmh": wave.pop("wave_speed") / KMH, **wave}
+    return {"speed_kmh": round(result.speed / KMH, 9), "wall_s": result.wall_s, "jit_s": jit_s,
             "pantographs": [p.stats.as_dict() for p in result.pantographs],
-            "max_uplift_mm": 1e3 * result.max_uplift, "wave": result.wave.as_dict()}
+            "max_uplift_mm": 1e3 * result.max_uplift, "wave": wave}
 
 
 STAT_ROWS = (("mean", "mean", "N"), ("std", "std (N-1)", "N"), ("stat_max", "statistical max", "N"),
@@ -98,7 +119,7 @@ STAT_ROWS = (("mean", "mean", "N"), ("std", "std (N-1)", "N"), ("stat_max", "sta
              ("contact_loss_pct", "contact loss", "%"))
 
 
-def simulation_summary(result, catenary, pantograph, scenario) -> str:
+def simulation_summary(result, catenary, pantograph, scenario, *, jit_s: float = 0.0) -> str:
     wave = result.wave
     first, last = result.analysis_section
     lines = [f"catenary {catenary.name!r}: {catenary.n_spans} spans of {catenary.span_length:g} m;  "
@@ -110,7 +131,7 @@ def simulation_summary(result, catenary, pantograph, scenario) -> str:
     for key, label, unit in STAT_ROWS:
         lines.append(f"  {label:<17}{unit:>4}" + "".join(f"{p.stats.as_dict()[key]:14.1f}" for p in result.pantographs))
     lines.append(f"max uplift at a support: {1e3 * result.max_uplift:.1f} mm")
-    lines.append(f"wall time: {result.wall_s:.3f} s")
+    lines.append(f"wall time: {result.wall_s:.3f} s (not counting {jit_s:.2f} s to load or compile the simulator)")
     return "\n".join(lines)
 
 
@@ -148,6 +169,18 @@ def _from_options(build):
         if exc.source is None and exc.field in OPTION_OF:
             raise InputError(field=OPTION_OF[exc.field], reason=exc.reason) from None
         raise
+
+
+def _addressed(exc: InputError, model: ModelFile, *, given: dict) -> InputError:
+    """A simulator error about a scenario setting, named as the user gave it: the option, or the
+    model file and its ``scenario.`` key."""
+    if exc.source is not None:
+        return exc
+    if exc.field in given and exc.field in OPTION_OF:
+        return InputError(field=OPTION_OF[exc.field], reason=exc.reason)
+    if exc.field in dict(model.scenario_settings):
+        return exc.within(source=model.source, prefix="scenario.")
+    return exc
 
 
 def _plot_path(plot: str | None) -> Path | None:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from ..model import builtin_catenary
 from ..model.builtins import CATENARIES
 from ..model.toml_io import ModelFile, load
@@ -26,6 +24,8 @@ def add_parsers(subparsers) -> None:
 
 
 def run_static(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..errors import InputError
     from ..simulator import static_shape
 

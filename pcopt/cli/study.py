@@ -23,6 +23,9 @@ def add_parsers(subparsers) -> None:
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override a study-file key (value read as TOML); repeatable")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--check", action="store_true",
+                     help="only parse and validate the file (problem, bounds, driver, run) and print a summary; "
+                          "runs and writes nothing")
     run.set_defaults(func=run_study_command)
 
     show = subparsers.add_parser("show", help="list the studies of a store with their Pareto fronts",
@@ -32,17 +35,28 @@ def add_parsers(subparsers) -> None:
     show.add_argument("--json", action="store_true", help="print exactly one JSON object")
     show.set_defaults(func=run_show)
 
-    export = subparsers.add_parser("export", help="export the evaluations of a study to CSV",
-                                   description="One row per evaluation: key, status, feasible, generation, every "
-                                               "variable, objective and constraint (then error, wall time, metrics).")
+    export = subparsers.add_parser("export", help="export a study's evaluations (CSV) or one design (model file)",
+                                   description="--csv: one row per evaluation in evaluation order: evaluation, key, "
+                                               "status, feasible, cached, generation, x.<variable>, "
+                                               "objective.<name>, constraint.<name> (g <= 0 feasible), error, "
+                                               "wall_s, metric.<name>. --model: one stored design as a model file "
+                                               "that `pcopt simulate FILE.toml` runs as the study evaluated it.")
     export.add_argument("store", metavar="STORE", help="result store (SQLite file)")
     export.add_argument("--study", metavar="NAME", required=True, help="study to export")
-    export.add_argument("--csv", metavar="FILE", required=True, help="CSV file to write, or - for standard output")
+    what = export.add_mutually_exclusive_group(required=True)
+    what.add_argument("--csv", metavar="FILE", help="CSV file to write, or - for standard output")
+    what.add_argument("--model", metavar="FILE.toml", help="model file of one design (see --design, --speed)")
+    export.add_argument("--design", metavar="knee|best|KEY", default="knee",
+                        help="with --model: 'knee' of the feasible front (default), 'best' (the study minimised one "
+                             "objective), or an evaluation key or unique prefix")
+    export.add_argument("--speed", metavar="KMH", type=float,
+                        help="with --model: the study speed to write (default: the study's first)")
     export.set_defaults(func=run_export)
 
 
 def run_study_command(args: argparse.Namespace) -> int:
     from ..study import format_report, load_study, resolve_study_file, run_study
+    from ..study.spec import check_summary
 
     overrides = list(args.overrides)
     if args.jobs is not None:
@@ -56,9 +70,35 @@ def run_study_command(args: argparse.Namespace) -> int:
     if args.store is not None:
         overrides.append(f"study.store={json.dumps(args.store)}")
     spec = load_study(resolve_study_file(args.file), overrides)
-    result = run_study(spec, progress=not args.quiet)
+    if args.scheduler is not None and spec.run.backend != "dask":
+        raise InputError(field="--scheduler", reason=f"only used with --backend dask (this study runs on "
+                                                     f"{spec.run.backend}); add --backend dask or drop --scheduler")
+    if args.check:
+        print(check_summary(spec))
+        return 0
+    if _simulates(spec):
+        from .jit import announce_compilation
+
+        announce_compilation("study")
+    try:
+        result = run_study(spec, progress=not args.quiet)
+    except KeyboardInterrupt:
+        raise StudyInterrupted(f"interrupted; every finished evaluation is stored in {spec.study.store}: "
+                               "re-run the same command to resume") from None
     print(format_report(result))
     return 0
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a study: the message says how to resume."""
+
+
+def _simulates(spec) -> bool:
+    """True if the study's problem runs the simulator (so a cold numba cache means compiling)."""
+    try:
+        return callable(getattr(spec.build_problem(), "models", None))
+    except Exception:  # noqa: BLE001 - only decides whether to print a note
+        return False
 
 
 def _open(path: str):
@@ -71,6 +111,24 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def _entry(record, row) -> dict:
+    """A design as a front entry: key, x and objectives by name (infinite values as null)."""
+    return {"key": str(row["key"]), "x": {v.name: float(row[v.name]) for v in record.variables},
+            "objectives": {o: _finite(float(row[o])) for o in record.objectives}}
+
+
+def reference_json(store, name: str, frame) -> dict | None:
+    """The study's reference (benchmark or nominal) design shaped like a front entry, with its
+    status and feasibility; None when the problem has none or it was never evaluated. Reads only."""
+    from ..plots import sources
+
+    study = sources.StudyData(name=name, record=store.study(name), frame=frame)
+    row = sources.reference_row(study, store, evaluate=False)
+    if row is None:
+        return None
+    return {**_entry(study.record, row), "status": str(row["status"]), "feasible": bool(row["feasible"])}
+
+
 def study_json(store, name: str, frame) -> dict:
     """One study as in ``pcopt show --json``; ``frame``: its :meth:`evaluations_frame`."""
     from ..store.frames import pareto_frame
@@ -81,12 +139,10 @@ def study_json(store, name: str, frame) -> dict:
     status = record.status
     if status == "running" and not store.writer_active(name):
         status = "interrupted"
-    names_x = [v.name for v in record.variables]
-    pareto = [{"key": row["key"], "x": {n: float(row[n]) for n in names_x},
-               "objectives": {o: _finite(float(row[o])) for o in record.objectives}} for _, row in front.iterrows()]
+    pareto = [_entry(record, row) for _, row in front.iterrows()]
     return {"name": record.name, "driver": record.driver, "status": status, "n_evaluations": summary.n_evaluations,
             "n_simulated": summary.n_simulated, "n_cached": summary.n_cached, "n_failed": summary.n_failed,
-            "pareto": pareto}
+            "n_feasible": summary.n_feasible, "reference": reference_json(store, name, frame), "pareto": pareto}
 
 
 def best_of(record, frame):
@@ -127,21 +183,90 @@ def run_show(args: argparse.Namespace) -> int:
 
 
 def run_export(args: argparse.Namespace) -> int:
+    if args.model is None and (args.speed is not None or args.design != "knee"):
+        raise InputError(field="--design" if args.design != "knee" else "--speed", reason="only used with --model")
     with _open(args.store) as store:
         record = store.study(args.study)
         if record is None:
             raise InputError(field="--study", source=args.store,
                              reason=f"no study {args.study!r}; studies: {[s.name for s in store.studies()]}")
         frame = store.evaluations_frame(args.study)
-    first = ["key", "status", "feasible", "generation", *[v.name for v in record.variables], *record.objectives,
-             *record.constraints, "error", "wall_s"]
-    frame = frame[first + [c for c in frame.columns if c not in first and c not in ("seq", "driver", "cached")]]
+    if args.model is not None:
+        return _export_model(args, record, frame)
+    table = export_table(record, frame)
     if args.csv == "-":
-        frame.to_csv(sys.stdout, index=False)
+        table.to_csv(sys.stdout, index=False)
         return 0
+    _writable(args.csv, "--csv")
     try:
-        frame.to_csv(args.csv, index=False)
+        table.to_csv(args.csv, index=False)
     except OSError as exc:
-        raise InputError(field="--csv", source=args.csv, reason=f"cannot write: {exc.strerror}") from None
-    print(f"{len(frame)} evaluations of {args.study!r} written to {args.csv}")
+        raise InputError(field="--csv", reason=f"cannot write {args.csv!r}: {exc.strerror or exc}") from None
+    print(f"{len(table)} evaluations of {args.study!r} written to {args.csv}")
+    return 0
+
+
+def export_table(record, frame):
+    """The CSV table: evaluation order (from 1), key, status, feasible, cached, generation, then
+    ``x.``, ``objective.``, ``constraint.`` and (after error and wall_s) ``metric.`` columns."""
+    import pandas as pd
+
+    names_x = [v.name for v in record.variables]
+    known = {"key", "seq", "generation", "driver", "cached", "status", "feasible", "error", "wall_s",
+             *names_x, *record.objectives, *record.constraints}
+    metrics = [c for c in frame.columns if c not in known]
+    table = pd.DataFrame({"evaluation": range(1, len(frame) + 1)})
+    for column in ("key", "status", "feasible", "cached", "generation"):
+        table[column] = frame[column].to_numpy()
+    for prefix, names in (("x.", names_x), ("objective.", record.objectives), ("constraint.", record.constraints)):
+        for n in names:
+            table[prefix + n] = frame[n].to_numpy()
+    table["error"] = frame["error"].to_numpy()
+    table["wall_s"] = frame["wall_s"].to_numpy()
+    for c in metrics:  # the frame names a metric metric.<name> when the name is taken by a column
+        table[c if c.startswith("metric.") and c[len("metric."):] in known else f"metric.{c}"] = frame[c].to_numpy()
+    return table
+
+
+def _writable(path: str, option: str) -> None:
+    from pathlib import Path
+
+    target = Path(path)
+    if target.is_dir():
+        raise InputError(field=option, reason=f"cannot write {path!r}: it is a folder")
+    if not target.parent.is_dir():
+        raise InputError(field=option, reason=f"cannot write {path!r}: folder {str(target.parent)!r} does not exist")
+
+
+def _export_model(args: argparse.Namespace, record, frame) -> int:
+    from ..plots import sources
+    from ..study.model_export import design_model_text
+
+    if not str(args.model).endswith(".toml"):
+        raise InputError(field="--model", reason=f"{args.model!r} must end in .toml")
+    _writable(args.model, "--model")
+    study = sources.StudyData(name=args.study, record=record, frame=frame)
+    if args.design == "best":
+        found = best_of(record, frame)
+        if found is None:
+            raise InputError(field="--design", reason=f"study {args.study!r} has no best design (it minimised "
+                                                      f"{list(study.driven_objectives)} or has no feasible design): "
+                                                      "use knee or a key")
+        key, rule = found.key, f"best {found.objective} {found.value:.4g}"
+    else:
+        choice = sources.choose_design(study, args.design)
+        key, rule = choice.key, choice.rule
+    problem = sources.make_study_problem(study)
+    speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
+    row = sources.design_row(study, key)
+    metrics = {c: float(v) for c, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    header = (f"design {key} of study {args.study!r} ({rule}) in {args.store}, at {speed:g} km/h\n"
+              f"pcopt simulate {args.model} runs the evaluation the study stored")
+    text = design_model_text(problem, sources.design_x(study, key), speed, metrics, header=header)
+    try:
+        with open(args.model, "w", encoding="utf-8") as out:
+            out.write(text)
+    except OSError as exc:
+        raise InputError(field="--model", reason=f"cannot write {args.model!r}: {exc.strerror or exc}") from None
+    print(f"design {key[:12]} of {args.study!r} ({rule}) at {speed:g} km/h written to {args.model}")
     return 0

@@ -25,7 +25,7 @@ class Scenario:
 
     def __post_init__(self) -> None:
         require(isinstance(self.speed, (int, float)) and math.isfinite(self.speed) and self.speed > 0,
-                field="speed", reason=f"must be > 0 (got {self.speed!r})")
+                field="speed", reason=f"must be > 0 m/s and finite (got {self.speed!r})")
         require(isinstance(self.n_pantographs, int) and self.n_pantographs >= 1, field="n_pantographs",
                 reason=f"must be a whole number >= 1 (got {self.n_pantographs!r})")
         require(math.isfinite(self.pantograph_spacing) and (self.n_pantographs == 1 or self.pantograph_spacing > 0),
@@ -48,7 +48,7 @@ class Scenario:
     def at_kmh(cls, speed_kmh: float, **settings) -> "Scenario":
         """A scenario at ``speed_kmh`` km/h."""
         require(isinstance(speed_kmh, (int, float)) and math.isfinite(speed_kmh) and speed_kmh > 0,
-                field="speed", reason=f"must be > 0 km/h (got {speed_kmh!r})")
+                field="speed_kmh", reason=f"must be > 0 km/h and finite (got {speed_kmh!r})")
         return cls(speed=speed_kmh * KMH, **settings)
 
     @property

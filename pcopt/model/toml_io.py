@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import re
 import sys
 import types
@@ -69,7 +70,7 @@ class ModelFile:
         try:
             return Scenario.at_kmh(speed, **{**settings, **overrides})
         except InputError as exc:
-            from_file = exc.field in settings or (exc.field == "speed" and speed_kmh is None)
+            from_file = exc.field in settings or (exc.field == "speed_kmh" and speed_kmh is None)
             raise (exc.within(source=self.source, prefix="scenario.") if from_file else exc) from None
 
 
@@ -188,6 +189,8 @@ def _convert(value: Any, tp: Any, path: str, base: Any) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(field=path, reason=f"expected a number (got {_kind(value)})")
+        if not math.isfinite(value):  # TOML has inf and nan; no model value may be either
+            raise InputError(field=path, reason=f"must be a finite number (got {value})")
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):

@@ -3,6 +3,7 @@ Pareto front with the benchmark design as a reference row."""
 from __future__ import annotations
 
 import math
+import shlex
 
 import numpy as np
 import pandas as pd
@@ -58,7 +59,17 @@ def format_report(result: StudyResult) -> str:
     if result.reference is not None and n_front:
         better = _dominating(result)
         lines.append(f"{better} front designs beat the benchmark on every objective")
-    return "\n".join(lines)
+    return "\n".join(lines + next_steps(result))
+
+
+def next_steps(result: StudyResult) -> list[str]:
+    """The commands that look further into a finished study (store path and name filled in)."""
+    store, name = shlex.quote(str(result.store)), shlex.quote(result.name)
+    stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in result.name)
+    figure = (f"pcopt plot pareto {store} --study {name} -o {stem}_pareto.png" if len(result.objectives) == 2
+              else f"pcopt plot history {store} --study {name} -o {stem}_history.png")
+    return ["next:", f"  pcopt show {store} --study {name}", f"  {figure}",
+            f"  pcopt export {store} --study {name} --csv {stem}.csv"]
 
 
 def _best_line(result: StudyResult) -> str:

@@ -220,3 +220,29 @@ def apply_override(raw: dict, item: str, *, source: str = "<string>") -> None:
             raise InputError(field=".".join(parts[:depth + 1]), reason=f"is not a table, cannot --set {item!r}",
                              source=source)
     table[parts[-1]] = value
+
+
+# -- check-only mode ------------------------------------------------------------------------
+def check_summary(spec: StudySpec) -> str:
+    """What ``pcopt study FILE --check`` prints: the validated study, problem, driver and run
+    settings (every driver option with its default filled in). Builds, never runs; writes nothing."""
+    problem = spec.build_problem()
+    driver = spec.build_driver(problem)
+    store = Path(spec.study.store)
+    where = "exists" if store.exists() else "will be created"
+    planned = min(driver.planned_evaluations or driver.max_evaluations, driver.max_evaluations)
+    budget = f"{planned} evaluations planned" if planned < 10**9 else "no fixed budget"
+    lines = [f"{spec.source}: valid" + (f" (with --set {', '.join(spec.overrides)})" if spec.overrides else ""),
+             f"study {spec.study.name!r} -> store {spec.study.store} ({where})",
+             f"problem {problem.name}: {problem.n_var} variables, objectives {[o.name for o in problem.objectives]}, "
+             f"{len(problem.constraints)} constraints"]
+    settings = {k: v for k, v in spec.problem.settings.items() if k != "bounds"}
+    if settings:
+        lines.append("  settings: " + ", ".join(f"{k} = {v!r}" for k, v in settings.items()))
+    for v in problem.variables:
+        lines.append(f"  {v.name:<12} [{v.lower:g}, {v.upper:g}]" + (f" {v.unit}" if v.unit else ""))
+    options = ", ".join(f"{k} = {v!r}" for k, v in driver.settings.items() if k != "max_evaluations" or v < 10**9)
+    lines.append(f"driver {driver.name}: {options}; {budget}")
+    lines.append(f"run: {spec.run.jobs} job{'s' if spec.run.jobs != 1 else ''} on {spec.run.backend}"
+                 + (f" at {spec.run.scheduler}" if spec.run.scheduler else ""))
+    return "\n".join(lines)
