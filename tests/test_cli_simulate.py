@@ -269,3 +269,84 @@ def test_real_validate_in_a_subprocess(tmp_path):
     outside = [(c["speed_kmh"], name, q) for c in data["cases"] for name, q in c["quantities"].items()
                if not q["range"][0] <= q["value"] <= q["range"][1]]
     assert outside == [] and run.returncode == 0
+
+
+# ------------------------------------------------------------------ plausibility warnings, start-up
+
+def test_fast_runs_warn_and_very_fast_runs_are_refused(stand_in, capsys):
+    assert main(["simulate", "--speed", "350", "--json"]) == 0  # v/c = 0.80 on the EN 50318 line
+    out, err = capsys.readouterr()
+    assert json.loads(out)["wave"]["speed_ratio"] == pytest.approx(350 / 438.178, rel=1e-4)
+    assert err == ("pcopt simulate: warning: v/c = 0.799 is above 0.7 of the contact-wire wave speed, where no "
+                   "line is designed to run (results are legal but far from practice)\n")
+    err = _one_line_error(capsys, ["simulate", "--speed", "420"])
+    assert err.startswith("pcopt simulate: error: --speed: v/c = 0.959 is above 0.95 of the contact-wire wave speed")
+    assert len(stand_in) == 1  # the refused run did not start
+
+
+def test_speed_from_the_file_is_named_by_its_key(stand_in, capsys, tmp_path):
+    path = _bench_file(tmp_path, "[scenario]\nspeed_kmh = 420.0\n").with_name("fast.toml")
+    path.write_text("[scenario]\nspeed_kmh = 420.0\n")
+    err = _one_line_error(capsys, ["simulate", str(path)])
+    assert err.startswith(f"pcopt simulate: error: {path}: scenario.speed_kmh: v/c = 0.959 is above 0.95")
+
+
+@pytest.mark.parametrize("text, field, reason", [
+    ("[catenary]\nbase = 'benchmark'\n[catenary.contact_wire]\ntension = inf\n", "catenary.contact_wire.tension",
+     "must be a finite number (got inf)"),
+    ("[scenario]\nspeed_kmh = nan\n", "scenario.speed_kmh", "must be a finite number (got nan)"),
+    ("[scenario]\nspeed_kmh = 200.0\nanalysis_spans = [2, 30]\n", "scenario.analysis_spans",
+     "span 30 does not exist (the catenary has 10)"),
+])
+def test_file_errors_name_the_file_and_the_key_written(stand_in, capsys, tmp_path, text, field, reason):
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    err = _one_line_error(capsys, ["simulate", str(path)])
+    assert err == f"pcopt simulate: error: {path}: {field}: {reason}\n"
+    assert stand_in == []
+
+
+def test_real_large_uplift_warns_and_a_divergence_names_its_cause(capsys):
+    assert main(["simulate", "--speed", "300", "--uplift", "600", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["max_uplift_mm"] > 200
+    assert err.splitlines() == [
+        "pcopt simulate: warning: static uplift 600 N is above 350 N, more than any pantograph presses "
+        "(EN 50367 mean forces stay under 170 N)",
+        f"pcopt simulate: warning: the contact wire rises {json.loads(out)['max_uplift_mm']:.0f} mm at a support, "
+        "above the 200 mm a steady arm can take: the linear model no longer holds"]
+    assert main(["simulate", "--speed", "200", "--uplift", "1e5"]) == 2
+    out, err = capsys.readouterr()
+    warning, error = err.splitlines()
+    assert out == "" and warning.startswith("pcopt simulate: warning: static uplift 100000 N is above 350 N")
+    assert error.startswith("pcopt simulate: error: the time integration diverged (non-finite or runaway state); "
+                            "likely cause: the static uplift is large (100000 N > 350 N) (t = ")
+
+
+def _in_fresh_python(code: str, **env) -> str:
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ, PYTHONPATH=str(Path(pcopt.__file__).resolve().parent.parent), **env))
+    assert run.returncode == 0, run.stderr
+    return run.stdout + run.stderr
+
+
+def test_warm_up_leaves_nothing_to_load_inside_the_timed_run():
+    """After the CLI's warm-up, the timed run compiles or loads no kernel (so wall_s excludes JIT)."""
+    out = _in_fresh_python(
+        "import numba\n"
+        "from pcopt import filters\nfrom pcopt.fem import band, corrections, dynamics\n"
+        "from pcopt.cli.jit import warm_up\nfrom pcopt.model import *\nfrom pcopt.simulator import simulate\n"
+        "def signatures():\n"
+        "    return {(m.__name__, n): len(d.signatures) for m in (band, corrections, dynamics, filters)\n"
+        "            for n, d in vars(m).items() if isinstance(d, numba.core.registry.CPUDispatcher)}\n"
+        "before = signatures(); warm_up('simulate'); warmed = signatures()\n"
+        "simulate(builtin_catenary('en50318-2002'), builtin_pantograph('en50318-2002'), Scenario.at_kmh(300))\n"
+        "print(sum(before.values()), sum(warmed.values()) > 0, warmed == signatures())\n")
+    assert out.split() == ["0", "True", "True"]
+
+
+def test_a_cold_cache_is_announced_once(tmp_path):
+    code = "from pcopt.cli.jit import announce_compilation, cache_is_cold; print(cache_is_cold()); announce_compilation('study')"
+    cold = _in_fresh_python(code, NUMBA_CACHE_DIR=str(tmp_path))  # an empty cache folder: the next run compiles
+    assert cold.splitlines() == ["True", "pcopt study: compiling the simulator on first use (about 20-60 s; cached afterwards)"]
+    assert _in_fresh_python(code).splitlines() == ["False"]  # this checkout's cache (the other tests ran it)

@@ -46,7 +46,7 @@ def add_parsers(subparsers) -> None:
     what = export.add_mutually_exclusive_group(required=True)
     what.add_argument("--csv", metavar="FILE", help="CSV file to write, or - for standard output")
     what.add_argument("--model", metavar="FILE.toml", help="model file of one design (see --design, --speed)")
-    export.add_argument("--design", metavar="knee|best|KEY", default="knee",
+    export.add_argument("--design", metavar="knee|best|KEY",
                         help="with --model: 'knee' of the feasible front (default), 'best' (the study minimised one "
                              "objective), or an evaluation key or unique prefix")
     export.add_argument("--speed", metavar="KMH", type=float,
@@ -69,10 +69,15 @@ def run_study_command(args: argparse.Namespace) -> int:
         overrides.append(f"run.scheduler={json.dumps(args.scheduler)}")
     if args.store is not None:
         overrides.append(f"study.store={json.dumps(args.store)}")
-    spec = load_study(resolve_study_file(args.file), overrides)
-    if args.scheduler is not None and spec.run.backend != "dask":
-        raise InputError(field="--scheduler", reason=f"only used with --backend dask (this study runs on "
-                                                     f"{spec.run.backend}); add --backend dask or drop --scheduler")
+    try:
+        spec = load_study(resolve_study_file(args.file), overrides)
+    except InputError as exc:
+        if args.scheduler is not None and exc.field == "run.scheduler" and exc.reason.startswith("only used"):
+            backend = exc.reason.partition("backend is ")[2].partition(")")[0]
+            raise InputError(field="--scheduler", reason=f"only used with --backend dask (this study runs on "
+                                                         f"{backend.strip(chr(39))}); add --backend dask or drop "
+                                                         "--scheduler") from None
+        raise
     if args.check:
         print(check_summary(spec))
         return 0
@@ -183,8 +188,8 @@ def run_show(args: argparse.Namespace) -> int:
 
 
 def run_export(args: argparse.Namespace) -> int:
-    if args.model is None and (args.speed is not None or args.design != "knee"):
-        raise InputError(field="--design" if args.design != "knee" else "--speed", reason="only used with --model")
+    if args.model is None and (args.speed is not None or args.design is not None):
+        raise InputError(field="--design" if args.design is not None else "--speed", reason="only used with --model")
     with _open(args.store) as store:
         record = store.study(args.study)
         if record is None:
@@ -240,12 +245,14 @@ def _writable(path: str, option: str) -> None:
 
 def _export_model(args: argparse.Namespace, record, frame) -> int:
     from ..plots import sources
-    from ..study.model_export import design_model_text
+    from ..study.model_export import design_model_text, require_models
 
     if not str(args.model).endswith(".toml"):
         raise InputError(field="--model", reason=f"{args.model!r} must end in .toml")
     _writable(args.model, "--model")
     study = sources.StudyData(name=args.study, record=record, frame=frame)
+    problem = sources.make_study_problem(study)
+    require_models(problem)
     if args.design == "best":
         found = best_of(record, frame)
         if found is None:
@@ -254,9 +261,8 @@ def _export_model(args: argparse.Namespace, record, frame) -> int:
                                                       "use knee or a key")
         key, rule = found.key, f"best {found.objective} {found.value:.4g}"
     else:
-        choice = sources.choose_design(study, args.design)
+        choice = sources.choose_design(study, args.design or sources.KNEE)
         key, rule = choice.key, choice.rule
-    problem = sources.make_study_problem(study)
     speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
     row = sources.design_row(study, key)
     metrics = {c: float(v) for c, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import numbers
 from typing import Any
 
 from .catenary import Catenary
@@ -54,8 +55,10 @@ def _write_table(lines: list[str], header: str, obj: Any, array: bool = False) -
 def _toml_value(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
+    if isinstance(value, numbers.Integral):  # numpy integers too
+        return repr(int(value))
+    if isinstance(value, float):  # numpy floats too (their repr is np.float64(...))
+        return repr(float(value))
     if isinstance(value, str):
         return json.dumps(value)
     if isinstance(value, tuple):

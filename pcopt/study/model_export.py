@@ -23,10 +23,15 @@ def speed_tag(speed_kmh: float) -> str:
     return f"{speed_kmh:g}kmh".replace(".", "p")
 
 
-def design_models(problem, x: Sequence[float], speed_kmh: float, metrics: Mapping[str, float]):
-    """(catenary, pantograph, scenario) of stored design ``x`` as evaluated at ``speed_kmh``."""
+def require_models(problem) -> None:
+    """A PcoptError unless ``problem`` maps a design to models (``problem.models(x, speed_kmh)``)."""
     if not callable(getattr(problem, "models", None)):
         raise PcoptError(f"problem {problem.name!r} has no models(x, speed_kmh): its designs are not simulations")
+
+
+def design_models(problem, x: Sequence[float], speed_kmh: float, metrics: Mapping[str, float]):
+    """(catenary, pantograph, scenario) of stored design ``x`` as evaluated at ``speed_kmh``."""
+    require_models(problem)
     x = tuple(float(v) for v in x)
     tuned = metrics.get(UPLIFT_METRIC + speed_tag(speed_kmh))
     catenary, pantograph, scenario = problem.models(x, float(speed_kmh))

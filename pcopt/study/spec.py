@@ -159,6 +159,9 @@ def parse_study(text: str, *, source: str = "<string>", overrides: Sequence[str]
         raise err("run.jobs", f"must be >= 1 (got {run['jobs']})")
     if run["backend"] == "dask" and not run.get("scheduler"):
         raise err("run.scheduler", "the dask backend needs a scheduler address (tcp://HOST:PORT)")
+    if run["backend"] != "dask" and run.get("scheduler"):
+        raise err("run.scheduler", f"only used by the dask backend (backend is {run['backend']!r}); set "
+                                   "run.backend = \"dask\" or drop it")
     spec = StudySpec(study=StudySection(**study), problem=_plugin(raw, "problem", err),
                      driver=_plugin(raw, "driver", err), run=RunSection(**run), source=source, text=text,
                      overrides=tuple(overrides))
