@@ -59,3 +59,22 @@ def test_target_mode_writes_the_tuned_uplift_not_the_first_guess():
     first_guess = problem.models(x, 160.0)[1].static_uplift
     _, pantograph, scenario = design_models(problem, x, 160.0, {"static_uplift_160kmh": 97.25, "static_uplift_80kmh": 70.0})
     assert first_guess != 97.25 and pantograph.static_uplift == 97.25 and scenario.speed_kmh == pytest.approx(160.0)
+
+
+def test_show_json_gives_the_reference_evaluation_like_a_front_entry(real_store, capsys):
+    import hashlib
+
+    before = hashlib.sha256(real_store.read_bytes()).hexdigest()
+    assert main(["show", str(real_store), "--json"]) == 0
+    (study,) = json.loads(capsys.readouterr().out)["studies"]
+    with open_store(real_store, create=False) as store:
+        record = store.study("quick")
+        frame = store.evaluations_frame("quick")
+    ref = study["reference"]
+    assert list(ref) == ["key", "x", "objectives", "status", "feasible"]
+    assert list(ref["x"].values()) == pytest.approx(list(record.reference_x))
+    row = frame[frame.key == ref["key"]].iloc[0]  # include_reference: the study evaluated its benchmark
+    assert ref["objectives"] == pytest.approx({"F_d": row["F_d"], "sigma": row["sigma"]})
+    assert (ref["status"], ref["feasible"]) == (row["status"], bool(row["feasible"]))
+    assert study["n_feasible"] == int(frame.feasible.sum())
+    assert hashlib.sha256(real_store.read_bytes()).hexdigest() == before  # show only reads

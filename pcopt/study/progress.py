@@ -5,8 +5,6 @@ import math
 import sys
 from typing import Iterable, Sequence
 
-from tqdm import tqdm
-
 from ..problem import Evaluation, Status
 
 
@@ -27,6 +25,8 @@ class StudyProgress:
         self.hits = self.failures = self.simulated = 0
         for evaluation in seen:
             self._track_best(evaluation)
+        from tqdm import tqdm  # here: a command that only reads a store never needs it
+
         self.bar = tqdm(total=total, initial=initial, desc=name, unit="eval", file=sys.stderr, dynamic_ncols=True,
                         mininterval=0.5, smoothing=0.05, disable=not enabled)
         self.bar.set_postfix_str(self._postfix(), refresh=False)
