@@ -135,6 +135,7 @@ def test_validate_json_and_exit_code(monkeypatch, capsys, good):
         return dataclasses.replace(result, pantographs=(dataclasses.replace(result.pantographs[0], stats=stats),))
 
     monkeypatch.setattr(pcopt.simulator, "simulate", simulate)
+    monkeypatch.setattr(pcopt.cli.jit, "warm_up", lambda command: 0.0)
     assert main(["validate", "--json"]) == (0 if good else 1)
     data = json.loads(capsys.readouterr().out)
     assert data["standard"] == "EN 50318:2002"
@@ -148,6 +149,7 @@ def test_validate_json_and_exit_code(monkeypatch, capsys, good):
 
 def test_validate_table_shows_16_quantities_beside_ranges(monkeypatch, capsys):
     monkeypatch.setattr(pcopt.simulator, "simulate", lambda c, p, s: _stand_in_result(c, p, s, amplitude=80.0))
+    monkeypatch.setattr(pcopt.cli.jit, "warm_up", lambda command: 0.0)
     assert main(["validate"]) == 1
     out = capsys.readouterr().out
     assert "250 km/h" in out and "300 km/h" in out

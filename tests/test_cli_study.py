@@ -136,6 +136,7 @@ def test_export_csv(finished, tmp_path, capsys):
     (["export", "{store}", "--study", "bnh_nsga2", "--model", "{tmp}/m.toml"], "has no models(x, speed_kmh)"),
     (["study", "{study}", "--scheduler", "tcp://10.0.0.5:8786"],
      "--scheduler: only used with --backend dask (this study runs on loky)"),
+    (["study", "{study}", "--backend", "loky", "--scheduler", "tcp://10.0.0.5:8786"], "--scheduler: only used with --backend dask"),
     (["study", "{study}", "--set", "run.scheduler='tcp://10.0.0.5:8786'"],
      "run.scheduler: only used by the dask backend"),
 ])

@@ -98,7 +98,9 @@ def _warn(warnings: list[str]) -> None:
 
 def run_validate(args: argparse.Namespace) -> int:
     from ..standards import validate_en50318
+    from .jit import warm_up
 
+    warm_up("validate")  # so that the wall times printed do not count loading or compiling the kernels
     report = validate_en50318()
     print(json.dumps(report.as_dict(), allow_nan=False) if args.json else validation_table(report))
     return 0 if report.passed else 1

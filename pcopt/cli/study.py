@@ -7,7 +7,7 @@ import json
 import math
 import sys
 
-from ..errors import InputError
+from ..errors import InputError, PcoptError
 
 
 def add_parsers(subparsers) -> None:
@@ -54,6 +54,9 @@ def add_parsers(subparsers) -> None:
     export.set_defaults(func=run_export)
 
 
+SCHEDULER_ONLY_WITH_DASK = "only used with --backend dask (this study runs on loky); add --backend dask or drop it"
+
+
 def run_study_command(args: argparse.Namespace) -> int:
     from ..study import format_report, load_study, resolve_study_file, run_study
     from ..study.spec import check_summary
@@ -66,17 +69,16 @@ def run_study_command(args: argparse.Namespace) -> int:
     if args.backend is not None:
         overrides.append(f'run.backend="{args.backend}"')
     if args.scheduler is not None:
+        if args.backend not in (None, "dask"):
+            raise InputError(field="--scheduler", reason=SCHEDULER_ONLY_WITH_DASK)
         overrides.append(f"run.scheduler={json.dumps(args.scheduler)}")
     if args.store is not None:
         overrides.append(f"study.store={json.dumps(args.store)}")
     try:
         spec = load_study(resolve_study_file(args.file), overrides)
-    except InputError as exc:
-        if args.scheduler is not None and exc.field == "run.scheduler" and exc.reason.startswith("only used"):
-            backend = exc.reason.partition("backend is ")[2].partition(")")[0]
-            raise InputError(field="--scheduler", reason=f"only used with --backend dask (this study runs on "
-                                                         f"{backend.strip(chr(39))}); add --backend dask or drop "
-                                                         "--scheduler") from None
+    except InputError as exc:  # the file's [run] backend is not dask
+        if args.scheduler is not None and args.backend is None and exc.field == "run.scheduler":
+            raise InputError(field="--scheduler", reason=SCHEDULER_ONLY_WITH_DASK) from None
         raise
     if args.check:
         print(check_summary(spec))
@@ -102,7 +104,7 @@ def _simulates(spec) -> bool:
     """True if the study's problem runs the simulator (so a cold numba cache means compiling)."""
     try:
         return callable(getattr(spec.build_problem(), "models", None))
-    except Exception:  # noqa: BLE001 - only decides whether to print a note
+    except PcoptError:  # only decides whether to print a note
         return False
 
 
