@@ -352,3 +352,18 @@ def test_a_cold_cache_is_announced_once(tmp_path):
     cold = _in_fresh_python(code, NUMBA_CACHE_DIR=str(tmp_path))  # an empty cache folder: the next run compiles
     assert cold.splitlines() == ["True", "pcopt study: compiling the simulator on first use (about 20-60 s; cached afterwards)"]
     assert _in_fresh_python(code).splitlines() == ["False"]  # this checkout's cache (the other tests ran it)
+
+
+@pytest.mark.slow
+def test_a_cold_cache_compiles_outside_the_clock(tmp_path):
+    """The real first run (an empty numba cache, 20-60 s of compiling): the note on stderr, and the
+    compiling counted in jit_s, not in wall_s (the fast test above checks the same through the
+    kernels' signatures)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+               PYTHONPATH=str(Path(pcopt.__file__).resolve().parent.parent))
+    run = subprocess.run([sys.executable, "-m", "pcopt", "simulate", "--speed", "300", "--json"], cwd=tmp_path,
+                         env=env, capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0 and run.stderr == (
+        "pcopt simulate: compiling the simulator on first use (about 20-60 s; cached afterwards)\n")
+    data = json.loads(run.stdout)
+    assert data["jit_s"] > 5 * data["wall_s"]
