@@ -210,3 +210,22 @@ def test_interrupt_says_how_to_resume(tmp_path, capsys, monkeypatch):
     assert main(["study", str(path)]) == 130
     assert capsys.readouterr().err == (f"pcopt study: interrupted; every finished evaluation is stored in "
                                        f"{tmp_path / 'store.sqlite'}: re-run the same command to resume\n")
+
+
+@pytest.mark.parametrize("study, noted", [("quick", True), ("bnh", False)])
+def test_a_cold_cache_is_announced_before_a_simulating_study(tmp_path, capsys, monkeypatch, study, noted):
+    import pcopt.cli.jit
+    import pcopt.study
+
+    def interrupted(spec, progress=True):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pcopt.cli.jit, "cache_is_cold", lambda: True)
+    monkeypatch.setattr(pcopt.study, "run_study", interrupted)
+    if study == "bnh":
+        study = str(tmp_path / "bnh.toml")
+        (tmp_path / "bnh.toml").write_text(STUDY.format(store=tmp_path / "store.sqlite"))
+    assert main(["study", study, "--store", str(tmp_path / "s.sqlite")]) == 130
+    lines = capsys.readouterr().err.splitlines()
+    note = "pcopt study: compiling the simulator on first use (about 20-60 s; cached afterwards)"
+    assert (lines[0] == note) is noted and len(lines) == 1 + noted
