@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from .errors import InputError
 from .model.catenary import Catenary
@@ -37,6 +36,8 @@ def lowpass(signal, dt: float, cutoff_hz: float) -> np.ndarray:
         raise InputError(field="signal", reason="contains NaN or infinite values")
     if x.size < 2:
         return x.copy()
+    from scipy.signal import butter, sosfiltfilt  # here: its import costs a CLI command ~0.6 s it may not need
+
     sos = butter(FILTER_ORDER, cutoff_hz, btype="low", fs=1.0 / dt, output="sos")
     default_pad = 3 * (2 * sos.shape[0] + 1)
     padlen = min(x.size - 1, max(default_pad, int(math.ceil(1.0 / (cutoff_hz * dt)))))

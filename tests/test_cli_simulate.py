@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import pcopt
+import pcopt.cli.jit
 import pcopt.simulator
 from pcopt.cli import main
 from pcopt.metrics import contact_force_stats, lowpass, wave_indicators
@@ -25,8 +26,8 @@ from pcopt.results import ContactForceStats, PantographResult, SimulationResult,
 from pcopt.standards import QUANTITIES
 
 STAT_KEYS = {"mean", "std", "stat_max", "stat_min", "max", "min", "contact_loss_pct"}
-TOP_KEYS = {"speed_kmh", "wall_s", "pantographs", "max_uplift_mm", "wave"}
-WAVE_KEYS = {"wave_speed", "reflection", "doppler", "amplification", "speed_ratio"}
+TOP_KEYS = {"speed_kmh", "wall_s", "jit_s", "pantographs", "max_uplift_mm", "wave"}
+WAVE_KEYS = {"wave_speed_kmh", "reflection", "doppler", "amplification", "speed_ratio"}
 
 
 def _stand_in_result(catenary, pantograph, scenario, *, mean=115.0, amplitude=40.0, uplift=0.057) -> SimulationResult:
@@ -64,6 +65,7 @@ def stand_in(monkeypatch):
         return _stand_in_result(catenary, pantograph, scenario, **kwargs)
 
     monkeypatch.setattr(pcopt.simulator, "simulate", simulate)
+    monkeypatch.setattr(pcopt.cli.jit, "warm_up", lambda command: 0.25)  # no kernels to load for a stand-in
     return calls
 
 
@@ -87,7 +89,8 @@ def test_simulate_json_is_exactly_one_object_with_the_documented_keys(stand_in, 
     assert data["wall_s"] == 0.4321
     assert data["max_uplift_mm"] == pytest.approx(57.0)
     assert set(data["wave"]) == WAVE_KEYS
-    assert data["wave"]["wave_speed"] == pytest.approx(math.sqrt(20e3 / 1.35))
+    assert data["wave"]["wave_speed_kmh"] == pytest.approx(3.6 * math.sqrt(20e3 / 1.35))
+    assert data["jit_s"] == 0.25
     assert len(data["pantographs"]) == 2 and all(set(p) == STAT_KEYS for p in data["pantographs"])
     (catenary, pantograph, scenario), = stand_in
     assert catenary.name == pantograph.name == "en50318-2002"
@@ -132,6 +135,7 @@ def test_validate_json_and_exit_code(monkeypatch, capsys, good):
         return dataclasses.replace(result, pantographs=(dataclasses.replace(result.pantographs[0], stats=stats),))
 
     monkeypatch.setattr(pcopt.simulator, "simulate", simulate)
+    monkeypatch.setattr(pcopt.cli.jit, "warm_up", lambda command: 0.0)
     assert main(["validate", "--json"]) == (0 if good else 1)
     data = json.loads(capsys.readouterr().out)
     assert data["standard"] == "EN 50318:2002"
@@ -145,6 +149,7 @@ def test_validate_json_and_exit_code(monkeypatch, capsys, good):
 
 def test_validate_table_shows_16_quantities_beside_ranges(monkeypatch, capsys):
     monkeypatch.setattr(pcopt.simulator, "simulate", lambda c, p, s: _stand_in_result(c, p, s, amplitude=80.0))
+    monkeypatch.setattr(pcopt.cli.jit, "warm_up", lambda command: 0.0)
     assert main(["validate"]) == 1
     out = capsys.readouterr().out
     assert "250 km/h" in out and "300 km/h" in out
@@ -181,7 +186,7 @@ BAD_FILES = {
     "non-positive tension": ("[catenary.contact_wire]\ntension = -22000.0\n", "catenary.contact_wire.tension", "must be > 0"),
     "non-positive messenger tension": ("[catenary.messenger_wire]\ntension = 0\n", "catenary.messenger_wire.tension",
                                        "must be > 0"),
-    "non-positive speed": ("[scenario]\nspeed_kmh = 0\n", "scenario.speed", "must be > 0"),
+    "non-positive speed": ("[scenario]\nspeed_kmh = 0\n", "scenario.speed_kmh", "must be > 0"),
     "dropper outside the span": (
         "[scenario]\nspeed_kmh = 200\n", "catenary.dropper_positions[8]", "outside the span"),
     "dropper longer than the encumbrance": (
@@ -254,7 +259,9 @@ def test_real_simulate_json(capsys):
     assert stats["stat_max"] == pytest.approx(stats["mean"] + 3 * stats["std"])
     assert stats["min"] <= stats["mean"] <= stats["max"] and stats["std"] > 0
     assert 0 < data["wall_s"] < 60
-    assert data["wave"] == pytest.approx(wave_indicators(builtin_catenary("en50318-2002"), 250 / 3.6).as_dict())
+    wave = wave_indicators(builtin_catenary("en50318-2002"), 250 / 3.6).as_dict()
+    wave["wave_speed_kmh"] = 3.6 * wave.pop("wave_speed")
+    assert data["wave"] == pytest.approx(wave)
 
 
 def test_real_validate_in_a_subprocess(tmp_path):
@@ -264,3 +271,99 @@ def test_real_validate_in_a_subprocess(tmp_path):
     outside = [(c["speed_kmh"], name, q) for c in data["cases"] for name, q in c["quantities"].items()
                if not q["range"][0] <= q["value"] <= q["range"][1]]
     assert outside == [] and run.returncode == 0
+
+
+# ------------------------------------------------------------------ plausibility warnings, start-up
+
+def test_fast_runs_warn_and_very_fast_runs_are_refused(stand_in, capsys):
+    assert main(["simulate", "--speed", "350", "--json"]) == 0  # v/c = 0.80 on the EN 50318 line
+    out, err = capsys.readouterr()
+    assert json.loads(out)["wave"]["speed_ratio"] == pytest.approx(350 / 438.178, rel=1e-4)
+    assert err == ("pcopt simulate: warning: v/c = 0.799 is above 0.7 of the contact-wire wave speed, where no "
+                   "line is designed to run (results are legal but far from practice)\n")
+    err = _one_line_error(capsys, ["simulate", "--speed", "420"])
+    assert err.startswith("pcopt simulate: error: --speed: v/c = 0.959 is above 0.95 of the contact-wire wave speed")
+    assert len(stand_in) == 1  # the refused run did not start
+
+
+def test_speed_from_the_file_is_named_by_its_key(stand_in, capsys, tmp_path):
+    path = _bench_file(tmp_path, "[scenario]\nspeed_kmh = 420.0\n").with_name("fast.toml")
+    path.write_text("[scenario]\nspeed_kmh = 420.0\n")
+    err = _one_line_error(capsys, ["simulate", str(path)])
+    assert err.startswith(f"pcopt simulate: error: {path}: scenario.speed_kmh: v/c = 0.959 is above 0.95")
+
+
+@pytest.mark.parametrize("text, field, reason", [
+    ("[catenary]\nbase = 'benchmark'\n[catenary.contact_wire]\ntension = inf\n", "catenary.contact_wire.tension",
+     "must be a finite number (got inf)"),
+    ("[scenario]\nspeed_kmh = nan\n", "scenario.speed_kmh", "must be a finite number (got nan)"),
+    ("[scenario]\nspeed_kmh = 200.0\nanalysis_spans = [2, 30]\n", "scenario.analysis_spans",
+     "span 30 does not exist (the catenary has 10)"),
+])
+def test_file_errors_name_the_file_and_the_key_written(stand_in, capsys, tmp_path, text, field, reason):
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    err = _one_line_error(capsys, ["simulate", str(path)])
+    assert err == f"pcopt simulate: error: {path}: {field}: {reason}\n"
+    assert stand_in == []
+
+
+def test_real_large_uplift_warns_and_a_divergence_names_its_cause(capsys):
+    assert main(["simulate", "--speed", "300", "--uplift", "600", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["max_uplift_mm"] > 200
+    assert err.splitlines() == [
+        "pcopt simulate: warning: static uplift 600 N is above 350 N, more than any pantograph presses "
+        "(EN 50367 mean forces stay under 170 N)",
+        f"pcopt simulate: warning: the contact wire rises {json.loads(out)['max_uplift_mm']:.0f} mm at a support, "
+        "above the 200 mm a steady arm can take: the linear model no longer holds"]
+    assert main(["simulate", "--speed", "200", "--uplift", "1e5"]) == 2
+    out, err = capsys.readouterr()
+    warning, error = err.splitlines()
+    assert out == "" and warning.startswith("pcopt simulate: warning: static uplift 100000 N is above 350 N")
+    assert error.startswith("pcopt simulate: error: the time integration diverged (non-finite or runaway state); "
+                            "likely cause: the static uplift is large (100000 N > 350 N) (t = ")
+
+
+def _in_fresh_python(code: str, **env) -> str:
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ, PYTHONPATH=str(Path(pcopt.__file__).resolve().parent.parent), **env))
+    assert run.returncode == 0, run.stderr
+    return run.stdout + run.stderr
+
+
+def test_warm_up_leaves_nothing_to_load_inside_the_timed_run():
+    """After the CLI's warm-up, the timed run compiles or loads no kernel (so wall_s excludes JIT)."""
+    out = _in_fresh_python(
+        "import numba\n"
+        "from pcopt.fem import band, corrections, dynamics\n"
+        "from pcopt.cli.jit import warm_up\nfrom pcopt.model import *\nfrom pcopt.simulator import simulate\n"
+        "def signatures():\n"
+        "    return {(m.__name__, n): len(d.signatures) for m in (band, corrections, dynamics)\n"
+        "            for n, d in vars(m).items() if isinstance(d, numba.core.registry.CPUDispatcher)}\n"
+        "before = signatures(); warm_up('simulate'); warmed = signatures()\n"
+        "simulate(builtin_catenary('en50318-2002'), builtin_pantograph('en50318-2002'), Scenario.at_kmh(300))\n"
+        "print(sum(before.values()), sum(warmed.values()) > 0, warmed == signatures())\n")
+    assert out.split() == ["0", "True", "True"]
+
+
+def test_a_cold_cache_is_announced_once(tmp_path):
+    code = "from pcopt.cli.jit import announce_compilation, cache_is_cold; print(cache_is_cold()); announce_compilation('study')"
+    cold = _in_fresh_python(code, NUMBA_CACHE_DIR=str(tmp_path))  # an empty cache folder: the next run compiles
+    assert cold.splitlines() == ["True", "pcopt study: compiling the simulator on first use (about 20-60 s; cached afterwards)"]
+    assert _in_fresh_python(code).splitlines() == ["False"]  # this checkout's cache (the other tests ran it)
+
+
+@pytest.mark.slow
+def test_a_cold_cache_compiles_outside_the_clock(tmp_path):
+    """The real first run (an empty numba cache, 20-60 s of compiling): the note on stderr, and the
+    compiling counted in jit_s, not in wall_s (the fast test above checks the same through the
+    kernels' signatures)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+               PYTHONPATH=str(Path(pcopt.__file__).resolve().parent.parent))
+    run = subprocess.run([sys.executable, "-m", "pcopt", "simulate", "--speed", "300", "--json"], cwd=tmp_path,
+                         env=env, capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0 and run.stderr == (
+        "pcopt simulate: compiling the simulator on first use (about 20-60 s; cached afterwards)\n")
+    data = json.loads(run.stdout)
+    assert data["jit_s"] > 5 * data["wall_s"]
