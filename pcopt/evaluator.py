@@ -10,6 +10,10 @@ It is the only caller of :meth:`Problem.evaluate` and the only writer of evaluat
   arrives, so a kill loses only what was running.
 * Any exception raised by a design becomes a FAILED evaluation with its reason (infeasible:
   +inf objectives and constraints); a design never stops a study.
+* A problem split into parts (:attr:`Problem.has_parts`: the model problem's scenarios) has
+  each (design, part) run as its own task, so one design's scenarios run side by side; a
+  design is combined (failed with the reason of a failed part) and stored once its last part
+  is back. A kill loses the parts in flight and the finished parts of unfinished designs.
 """
 from __future__ import annotations
 
@@ -22,7 +26,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from .errors import PcoptError
-from .evaluation import Evaluation
+from .evaluation import Evaluation, PartResult
 from .keys import canonical_json, evaluation_key, problem_id  # noqa: F401  (canonical_json: re-exported)
 from .problem import Problem
 from .store import Link, Store
@@ -31,17 +35,29 @@ BACKENDS = ("loky", "dask")
 ResultCallback = Callable[[Evaluation, str], None]  # (evaluation, "simulated" | "cached" | "duplicate")
 
 
+def _unexpected(exc: Exception) -> str:
+    frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+    where = f" (at {frame.filename}:{frame.lineno} in {frame.name})" if frame else ""
+    return f"unexpected {type(exc).__name__}: {exc}{where}"
+
+
 def evaluate_safely(problem: Problem, x: tuple[float, ...], key: str) -> Evaluation:
     """``problem.evaluate(x)`` with its key; an unexpected exception becomes a FAILED evaluation."""
     start = time.perf_counter()
     try:
         evaluation = problem.evaluate(x)
     except Exception as exc:  # noqa: BLE001 - failures are data
-        frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
-        where = f" (at {frame.filename}:{frame.lineno} in {frame.name})" if frame else ""
-        evaluation = problem.failed(x, f"unexpected {type(exc).__name__}: {exc}{where}",
-                                    wall_s=time.perf_counter() - start)
+        evaluation = problem.failed(x, _unexpected(exc), wall_s=time.perf_counter() - start)
     return dataclasses.replace(evaluation, key=key, x=x)
+
+
+def evaluate_part_safely(problem: Problem, x: tuple[float, ...], key: str, index: int) -> tuple[str, PartResult]:
+    """(key, part ``index`` of the evaluation of ``x``); an unexpected exception becomes a failed part."""
+    start = time.perf_counter()
+    try:
+        return key, problem.evaluate_part(x, index)
+    except Exception as exc:  # noqa: BLE001 - failures are data
+        return key, PartResult(index=index, error=_unexpected(exc), wall_s=time.perf_counter() - start)
 
 
 class Evaluator:
@@ -106,11 +122,29 @@ class Evaluator:
 
     # -- execution -----------------------------------------------------------------------
     def _run(self, todo: list[tuple[str, tuple[float, ...]]]) -> Iterator[Evaluation]:
-        if not todo:
+        """Evaluations of ``todo`` as they finish. A problem split into parts (scenarios) has each
+        part run as its own task, so that one design's parts run side by side; a design is
+        combined, and yielded to be stored, when its last part is back."""
+        if not self.problem.has_parts:
+            yield from self._map(evaluate_safely, [(self.problem, x, k) for k, x in todo])
             return
-        if self.backend == "loky" and (self.jobs == 1 or len(todo) == 1):
-            for k, x in todo:
-                yield evaluate_safely(self.problem, x, k)
+        designs = {k: (x, self.problem.n_parts(x)) for k, x in todo}
+        parts: dict[str, list[PartResult]] = {k: [] for k in designs}
+        tasks = [(self.problem, x, k, i) for k, (x, n) in designs.items() for i in range(n)]
+        for k, part in self._map(evaluate_part_safely, tasks):
+            parts[k].append(part)
+            x, n = designs[k]
+            if len(parts[k]) == n:
+                yield dataclasses.replace(self.problem.combine(x, parts.pop(k)), key=k, x=x)
+
+    def _map(self, function, tasks: list[tuple]) -> Iterator:
+        """``function(*task)`` of every task, in the order they finish: in this process for one
+        task or one loky job, else on ``jobs`` loky workers or the dask cluster."""
+        if not tasks:
+            return
+        if self.backend == "loky" and (self.jobs == 1 or len(tasks) == 1):
+            for task in tasks:
+                yield function(*task)
             return
         from joblib import Parallel, delayed
 
@@ -121,14 +155,15 @@ class Evaluator:
                 n_jobs = -1 if self.backend == "dask" and self.jobs <= 1 else self.jobs
                 parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1,
                                     pre_dispatch="n_jobs" if self.backend == "loky" else "2*n_jobs")
-                for evaluation in parallel(delayed(evaluate_safely)(self.problem, x, k) for k, x in todo):
+                for result in parallel(delayed(function)(*task) for task in tasks):
                     done += 1
-                    yield evaluation
+                    yield result
         except (KeyboardInterrupt, GeneratorExit, PcoptError):
             raise
         except Exception as exc:  # a worker died, the cluster went away, the problem does not pickle...
-            raise PcoptError(f"evaluation workers failed ({type(exc).__name__}: {exc}); {done} of {len(todo)} "
-                             "evaluations of this batch were stored, the rest were lost in flight: re-run to resume")
+            raise PcoptError(f"evaluation workers failed ({type(exc).__name__}: {exc}); {done} of {len(tasks)} "
+                             "tasks of this batch were done (every design whose parts were all done is stored), the rest "
+                             "were lost in flight: re-run to resume")
 
     @contextlib.contextmanager
     def _parallel_config(self):

@@ -57,6 +57,42 @@ class SlowZDT1(ZDT1):
         return Outcome(objectives=outcome.objectives, metrics={"pid": float(os.getpid())})
 
 
+class PartsZDT1(ZDT1):
+    """ZDT1 evaluated in ``n_parts`` parts (like the model problem's scenarios): part i sleeps
+    ``sleep_s`` and returns (i, its pid); part ``fail_part`` fails when x1 > 0.5. Objectives are
+    ZDT1's, metrics the pid of every part."""
+
+    name = "parts_zdt1"
+    known = ("n_var", "n_parts", "sleep_s", "fail_part")
+
+    def __init__(self, *, settings=None):
+        settings = dict(settings or {})
+        options = {k: int(settings.pop(k, default)) if k != "sleep_s" else float(settings.pop(k, default))
+                   for k, default in (("n_parts", 3), ("sleep_s", 0.0), ("fail_part", -1))}
+        super().__init__(settings=settings)
+        self.settings.update(options)
+        self.parts, self.sleep_s, self.fail_part = options["n_parts"], options["sleep_s"], options["fail_part"]
+
+    def n_parts(self, x):
+        return self.parts
+
+    def part_name(self, index):
+        return f"scenario {index}"
+
+    def _evaluate_part(self, x, index):
+        _log(f"part{index}", x)
+        if self.sleep_s:
+            time.sleep(self.sleep_s)
+        if index == self.fail_part and x[0] > 0.5:
+            raise SimulationError("diverged in this scenario", time=0.5)
+        return index, os.getpid()
+
+    def _combine(self, x, values):
+        assert [i for i, _ in values] == list(range(self.parts))
+        outcome = ZDT1._evaluate(self, x)
+        return Outcome(objectives=outcome.objectives, metrics={f"pid{i}": float(pid) for i, pid in values})
+
+
 def _log(event: str, x) -> None:
     path = os.environ.get(LOG_ENV)
     if path:
@@ -77,6 +113,7 @@ def read_log(path) -> list[tuple[str, int, tuple[float, ...]]]:
 
 def register() -> None:
     BUILTIN_PROBLEMS.setdefault("slow_zdt1", f"{__name__}:SlowZDT1")
+    BUILTIN_PROBLEMS.setdefault("parts_zdt1", f"{__name__}:PartsZDT1")
     BUILTIN_DRIVERS.setdefault("repeat", f"{__name__}:RepeatDriver")
 
 

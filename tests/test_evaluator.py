@@ -111,6 +111,27 @@ def test_two_loky_jobs_give_the_serial_results_in_order(helpers, tmp_path):
     assert len(store.get_many(e.key for e in parallel)) == 6
 
 
+def test_parts_of_one_design_run_side_by_side_and_a_failed_part_fails_the_design(helpers, tmp_path):
+    """A problem split into parts (scenarios): with 2 jobs the three parts of a single design run
+    in two worker processes, the design is stored once, whole; a failed part fails the design
+    with the reason naming the part; the results equal the serial ones."""
+    problem = make_problem("parts_zdt1", {"n_var": 2, "n_parts": 3, "sleep_s": 0.3, "fail_part": 1})
+    store = SQLiteStore(tmp_path / "s.sqlite")
+    good, bad = (0.2, 0.4), (0.8, 0.4)
+    single = Evaluator(problem, store, jobs=2).evaluate_batch([good])[0]
+    assert single.status is Status.OK
+    pids = {single.metrics[f"pid{i}"] for i in range(3)}
+    assert len(pids) == 2 and os.getpid() not in pids  # one design's parts on both workers
+    out = Evaluator(problem, store, jobs=2).evaluate_batch([bad, good, (0.1, 0.9)])
+    assert out[0].status is Status.FAILED
+    assert out[0].error.startswith("part 2 of 3 (scenario 1): diverged in this scenario")
+    serial = Evaluator(problem, MemoryStore(), jobs=1).evaluate_batch([bad, good, (0.1, 0.9)])
+    assert [(e.key, e.objectives, e.status, e.error) for e in out] == [(e.key, e.objectives, e.status, e.error)
+                                                                       for e in serial]
+    assert store.get(out[0].key).error == out[0].error and len(store.get_many(e.key for e in out)) == 3
+    assert problem.evaluate(good).objectives == single.objectives  # evaluate() combines the parts in-process
+
+
 def test_dask_backend_on_a_local_cluster(helpers):
     distributed = pytest.importorskip("distributed")
     problem = make_problem("slow_zdt1", {"n_var": 2, "fail_above": 0.9})
