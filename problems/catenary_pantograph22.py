@@ -21,7 +21,7 @@ Settings: ``speeds_kmh`` (required), ``weights`` (default equal, summing to 1; u
 (a subset of the 22 names; the others stay at the benchmark), ``uplift`` = "variable"
 (F_static is a design variable) | "target" (the static uplift is tuned at each speed so that the
 simulated mean force lands on F_target(v), from below, to 0.5 N: :mod:`cp22_uplift`; up to four
-simulations per speed, two as a rule) | a number (N, fixed), and ``height_band_mm``.
+simulations per speed, one as a rule) | a number (N, fixed), and ``height_band_mm``.
 """
 from __future__ import annotations
 

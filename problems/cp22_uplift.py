@@ -11,7 +11,8 @@ Rule (assumptions, fixed once for every design, speed and study):
 * aim at ``F_target(v) - TARGET_TOLERANCE`` and accept a mean within ``TARGET_TOLERANCE`` of the
   aim, i.e. F_m in [F_target - 0.5 N, F_target]: the target met to 0.5 N (0.5 % of the force, far
   finer than a pantograph's uplift is set in service), never above it. The band is wide enough
-  that one correction is enough as a rule (two simulations per speed); a 0.1 N band took three;
+  that the predicted first run lands in it as a rule, and one correction otherwise; a 0.1 N band
+  took three runs when the first was the aim itself;
 * the first run uses the uplift :func:`predicted_uplift` gives for a mean on the aim (from the
   design's static shape, before any simulation: one run per speed as a rule); the next one moves
   F_static by the error (the mean follows the uplift with a slope near 1); later runs use the
