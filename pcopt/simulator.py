@@ -19,6 +19,7 @@ from . import metrics
 from .errors import InputError, SimulationError
 from .fem import band
 from .fem.assemble import constrain
+from .fem.bundles import Droppers, FactorisedCatenary, Newmark, Outputs, Pantographs, State
 from .fem.dynamics import integrate
 from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
@@ -108,16 +109,22 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     u, y = init.u.copy(), init.y.copy()
     vel, acc = np.zeros_like(u), np.zeros_like(u)
     yv, ya = np.zeros_like(y), np.zeros_like(y)
-    consts = np.array([a0, a1, a2, dt])
     lrow, lcol, inv_diag = band.factor_layouts(L)
     free = np.ones(len(u))
     free[asm.end_dofs] = 0.0
-    bad = integrate(lrow, lcol, inv_diag, keff, *band.csr_pair(asm.M, asm.C), free, state.q, mesh.x_contact, mesh.dof_contact, consts,
-                    asm.dropper_dofs[:, 0].copy(), asm.dropper_dofs[:, 1].copy(), asm.dropper_stiffness,
-                    state.dropper_elongation, Zd, Zd_lo, pan.Kinv, pan.M, pan.C, pan.force, x0, v, z_ref,
-                    scenario.contact_stiffness, pad, n_steps, u, vel, acc, y, yv, ya,
-                    init.active.copy(), init.slack.copy(), force, xs, dropper, sup_dofs.copy(), uplift,
-                    catenary.tension_only_droppers)
+    indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
+    cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr, mc_indices=indices,
+                             m_values=m_values, c_values=c_values, free=free, q_static=state.q,
+                             x_contact=mesh.x_contact, dof_contact=mesh.dof_contact, support_dofs=sup_dofs.copy(),
+                             pad=int(pad))
+    drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
+                    stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
+                    response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
+    pans = Pantographs(Kinv=pan.Kinv, M=pan.M, C=pan.C, force=pan.force, x0=x0, speed=float(v), z_ref=float(z_ref),
+                       k_contact=float(scenario.contact_stiffness))
+    run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy())
+    bad = integrate(cat, Newmark(a0=a0, a1=a1, a2=a2, dt=float(dt)), drop, pans, run,
+                    Outputs(force=force, x=xs, dropper=dropper, uplift=uplift), n_steps)
     if bad >= 0:
         raise SimulationError("the time integration diverged (non-finite or runaway state)",
                               time=bad * dt, position=float(x0[-1] + v * bad * dt))

@@ -22,13 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
-        try:
-            module = import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as exc:  # a command family not built yet
-            if exc.name != f"{__name__}.{name}":
-                raise
-            continue
-        module.add_parsers(sub)
+        import_module(f"{__name__}.{name}").add_parsers(sub)
     return parser
 
 

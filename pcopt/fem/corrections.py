@@ -36,9 +36,16 @@ def _seen_by_dropper(z, lo, dc, dm):
 
 
 @njit(cache=True)
-def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0, dlin, Zd, Zd_lo,
-                     active, slack, lam, s, tension_only):
-    """Fill ``lam`` (contact forces) and ``s`` (dropper corrections); update the sets. False if not settled."""
+def solve_active_set(pred, pans, drop, state, corr):
+    """Fill ``corr`` (contact forces, dropper corrections) and update the contact and slack sets
+    of ``state`` for the predictor ``pred`` (bundles.StepPredictor). False if they do not settle."""
+    gs, Ns, zp, zp_lo, cp, dlin = pred.dofs, pred.shape, pred.response, pred.response_lo, pred.gap, pred.dropper_stretch
+    d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
+                                      drop.response, drop.response_lo)
+    tension_only, k_contact = drop.tension_only, pans.k_contact
+    head = pans.Kinv.shape[0] - 1
+    ghh = pans.Kinv[head, head]
+    active, slack, lam, s = state.active, state.slack, corr.contact, corr.dropper
     n_p, n_d = len(cp), len(d_c)
     idx = np.empty(n_p + n_d, dtype=np.int64)  # >= 0: pantograph p; < 0: dropper -(j + 1)
     for _ in range(MAX_ITERATIONS):

@@ -14,11 +14,12 @@ import numpy as np
 from numba import njit
 
 from . import band
+from .bundles import Corrections, StepPredictor
 from .corrections import solve_active_set
 
 
 @njit(cache=True)
-def _shape(x_nodes, x, dof_contact):
+def contact_shape(x_nodes, x, dof_contact):
     """DOFs and Hermite shape values of the contact-wire point at x (m)."""
     lo, hi = 0, len(x_nodes) - 1
     while hi - lo > 1:
@@ -46,12 +47,24 @@ def _small_matvec(A, x):
 
 
 @njit(cache=True)
-def integrate(lrow, lcol, inv_diag, Keff, mc_indptr, mc_indices, m_values, c_values, free, q_static, x_nodes, dof_contact, consts,
-              d_c, d_m, d_k, d_e0, Zd, Zd_lo, pan_Kinv, pan_M, pan_C, pan_f, x0, speed,
-              z_ref, k_contact, pad, n_steps, u, v, a, y, yv, ya, active, slack,
-              out_force, out_x, out_dropper, sup_dofs, out_uplift, tension_only):
-    """Advance ``n_steps``; returns the step at which the state ran away, or -1. State is updated in place."""
-    a0, a1, a2, dt = consts[0], consts[1], consts[2], consts[3]
+def integrate(cat, scheme, drop, pans, state, out, n_steps):
+    """Advance ``n_steps``; returns the step at which the state ran away, or -1.
+
+    ``cat`` bundles.FactorisedCatenary, ``scheme`` bundles.Newmark, ``drop`` bundles.Droppers,
+    ``pans`` bundles.Pantographs; ``state`` (bundles.State) and ``out`` (bundles.Outputs) are
+    updated in place.
+    """
+    lrow, lcol, inv_diag, Keff = cat.lrow, cat.lcol, cat.inv_diag, cat.keff
+    mc_indptr, mc_indices, m_values, c_values = cat.mc_indptr, cat.mc_indices, cat.m_values, cat.c_values
+    free, q_static, x_nodes, dof_contact, sup_dofs, pad = (cat.free, cat.q_static, cat.x_contact, cat.dof_contact,
+                                                           cat.support_dofs, cat.pad)
+    a0, a1, a2, dt = scheme.a0, scheme.a1, scheme.a2, scheme.dt
+    d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
+                                      drop.response, drop.response_lo)
+    tension_only = drop.tension_only
+    pan_Kinv, pan_M, pan_C, pan_f, x0, speed, z_ref = pans.Kinv, pans.M, pans.C, pans.force, pans.x0, pans.speed, pans.z_ref
+    u, v, a, y, yv, ya = state.u, state.v, state.a, state.y, state.yv, state.ya
+    out_force, out_x, out_dropper, out_uplift = out.force, out.x, out.dropper, out.uplift
     n, n_p, n_d, n_s = len(u), len(x0), len(d_c), pan_M.shape[0]
     head = n_s - 1
     bw = lrow.shape[1] - 1
@@ -72,15 +85,15 @@ def integrate(lrow, lcol, inv_diag, Keff, mc_indptr, mc_indices, m_values, c_val
     cp = np.empty(n_p)
     y_lin = np.empty((n_p, n_s))
     dlin = np.empty(n_d)
-    lam = np.zeros(n_p)
-    s = np.zeros(n_d)
-    ghh = pan_Kinv[head, head]
+    pred = StepPredictor(gs, Ns, zp, zp_lo, cp, dlin)
+    corr = Corrections(np.zeros(n_p), np.zeros(n_d))
+    lam, s = corr.contact, corr.dropper
     for step in range(n_steps):
         t = (step + 1) * dt
         band.step_solve(mc_indptr, mc_indices, m_values, c_values, pv, qv, free, lrow, lcol, inv_diag, y_pad, u_lin)
         for p in range(n_p):  # pantograph predictors and the contact-force responses
             xp = x0[p] + speed * t
-            g, N = _shape(x_nodes, xp, dof_contact)
+            g, N = contact_shape(x_nodes, xp, dof_contact)
             gs[p] = g
             Ns[p] = N
             rp = pan_f + _small_matvec(pan_M, a0 * y[p] + a2 * yv[p] + ya[p]) + _small_matvec(pan_C, a1 * y[p] + yv[p])
@@ -100,8 +113,7 @@ def integrate(lrow, lcol, inv_diag, Keff, mc_indptr, mc_indices, m_values, c_val
             out_x[step + 1, p] = xp
         for j in range(n_d):
             dlin[j] = u_lin[d_m[j]] - u_lin[d_c[j]]
-        ok = solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0, dlin, Zd, Zd_lo,
-                              active, slack, lam, s, tension_only)
+        ok = solve_active_set(pred, pans, drop, state, corr)
         if not ok:
             return step + 1
         for p in range(n_p):  # corrections added to the linear predictor

@@ -48,8 +48,3 @@ def uniform_load(h: np.ndarray, q: float) -> np.ndarray:
     h = np.asarray(h, float)
     return q * np.stack([h / 2, h**2 / 12, h / 2, -(h**2) / 12], axis=1)
 
-
-def hermite(xi: float, h: float) -> np.ndarray:
-    """Hermite shape functions (w_i, theta_i, w_j, theta_j) at xi in [0, 1] of an element of length h."""
-    xi2, xi3 = xi * xi, xi * xi * xi
-    return np.array([1 - 3 * xi2 + 2 * xi3, h * (xi - 2 * xi2 + xi3), 3 * xi2 - 2 * xi3, h * (xi3 - xi2)])

@@ -9,7 +9,7 @@ from ..errors import InputError, SimulationError
 from ..model import Pantograph
 from . import band
 from .assemble import Assembly, constrain
-from .dynamics import _shape
+from .dynamics import contact_shape
 from .mesh import Mesh
 from .static import StaticState
 
@@ -82,7 +82,7 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
     y_free = kp_inv @ pan.force
     dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     kd, e0 = asm.dropper_stiffness, state.dropper_elongation
-    shapes = [_shape(mesh.x_contact, x, mesh.dof_contact) for x in x0]
+    shapes = [contact_shape(mesh.x_contact, x, mesh.dof_contact) for x in x0]
     slack = (e0 < 0.0) & tension_only
     n = len(state.q)
     for _ in range(max_iterations):

@@ -30,11 +30,6 @@ class Mesh:
     n_dof: int
     bandwidth: int  # half-bandwidth (number of sub-diagonals)
 
-    def contact_element(self, x: float) -> int:
-        """Index of the contact-wire element containing position x (m)."""
-        i = int(np.searchsorted(self.x_contact, x, side="right")) - 1
-        return min(max(i, 0), len(self.x_contact) - 2)
-
 
 def _nodes(breaks: np.ndarray, h: float) -> np.ndarray:
     pieces = []

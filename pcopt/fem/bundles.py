@@ -1,0 +1,104 @@
+"""Typed bundles of arrays handed to the numba time-stepping kernels (grouped by meaning).
+
+numba passes named tuples by value with their fields typed at compile time, so reading a
+field in a kernel costs nothing. Arrays that a kernel writes (state, outputs, work arrays)
+are updated in place. Units: m, s, N, kg; DOF indices are into the catenary's global vector.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Newmark(NamedTuple):
+    """Average-acceleration Newmark constants: a0 = 1/(beta dt^2), a1 = gamma/(beta dt), a2 = 1/(beta dt)."""
+
+    a0: float
+    a1: float
+    a2: float
+    dt: float  # s
+
+
+class FactorisedCatenary(NamedTuple):
+    """The catenary's time-stepping matrix Keff = K + a0 M + a1 C, factorised once, and what a step reads."""
+
+    lrow: np.ndarray  # (n, bw + 1) rows of the band Cholesky factor (band.factor_layouts)
+    lcol: np.ndarray  # (n, bw + 1) its columns
+    inv_diag: np.ndarray  # (n,) inverse of its diagonal
+    keff: np.ndarray  # (bw + 1, n) Keff in band storage, for the windowed factors
+    mc_indptr: np.ndarray  # CSR rows of M and C on their joint sparsity (band.csr_pair)
+    mc_indices: np.ndarray
+    m_values: np.ndarray
+    c_values: np.ndarray
+    free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones
+    q_static: np.ndarray  # (n,) m, static shape
+    x_contact: np.ndarray  # (n_cn,) m, contact-wire node positions
+    dof_contact: np.ndarray  # (n_cn,) w DOF of each contact-wire node
+    support_dofs: np.ndarray  # (n_sup,) contact-wire w DOF at each support (uplift output)
+    pad: int  # DOFs of a contact-force response window either side of its element
+
+
+class Droppers(NamedTuple):
+    """Droppers: a linear spring in Keff, tension-only through a correction force."""
+
+    contact_dof: np.ndarray  # (n_d,) int
+    messenger_dof: np.ndarray  # (n_d,) int
+    stiffness: np.ndarray  # (n_d,) N/m
+    elongation: np.ndarray  # (n_d,) m, static elongation (< 0: slack at rest)
+    response: np.ndarray  # (n_d, width) windowed response of Keff to a unit dropper force pair
+    response_lo: np.ndarray  # (n_d,) first DOF of each window
+    tension_only: bool
+
+
+class Pantographs(NamedTuple):
+    """Identical condensed lumped-mass pantographs (stages from the roof up; the last is the head)."""
+
+    Kinv: np.ndarray  # (n_s, n_s) inverse of the chain's K + a0 M + a1 C
+    M: np.ndarray  # (n_s, n_s) kg
+    C: np.ndarray  # (n_s, n_s) N s/m
+    force: np.ndarray  # (n_s,) N, external force on the chain
+    x0: np.ndarray  # (n_p,) m, start positions
+    speed: float  # m/s
+    z_ref: float  # m, head reference height (static contact-wire height at a support, pressed in)
+    k_contact: float  # N/m, penalty contact stiffness
+
+
+class State(NamedTuple):
+    """Dynamic state about the static shape, advanced in place."""
+
+    u: np.ndarray  # (n,) m, catenary displacement
+    v: np.ndarray  # (n,) m/s
+    a: np.ndarray  # (n,) m/s^2
+    y: np.ndarray  # (n_p, n_s) m, pantograph displacements
+    yv: np.ndarray  # (n_p, n_s)
+    ya: np.ndarray  # (n_p, n_s)
+    active: np.ndarray  # (n_p,) bool, in contact
+    slack: np.ndarray  # (n_d,) bool, dropper slack
+
+
+class Outputs(NamedTuple):
+    """Time histories, row k at t = k dt (row 0 is the start, filled by the caller)."""
+
+    force: np.ndarray  # (n_steps + 1, n_p) N, contact force
+    x: np.ndarray  # (n_steps + 1, n_p) m, pantograph positions
+    dropper: np.ndarray  # (n_steps + 1, n_d) N, dropper forces
+    uplift: np.ndarray  # (n_steps + 1, n_sup) m, contact-wire displacement at the supports
+
+
+class StepPredictor(NamedTuple):
+    """Per-step work arrays: the linear predictor and the contact-force responses (one row per pantograph)."""
+
+    dofs: np.ndarray  # (n_p, 4) DOFs of the contact element under each pantograph
+    shape: np.ndarray  # (n_p, 4) Hermite shape values at the contact point
+    response: np.ndarray  # (n_p, width) windowed response of Keff to a unit contact force
+    response_lo: np.ndarray  # (n_p,) first DOF of each window
+    gap: np.ndarray  # (n_p,) m, penetration of the predictor (no correction force)
+    dropper_stretch: np.ndarray  # (n_d,) m, change of dropper elongation in the predictor
+
+
+class Corrections(NamedTuple):
+    """Unknowns of the in-step non-linear problem (filled by corrections.solve_active_set)."""
+
+    contact: np.ndarray  # (n_p,) N, contact forces
+    dropper: np.ndarray  # (n_d,) N, actual minus linear dropper force
