@@ -69,6 +69,8 @@ class PantographResult:
     force_filtered: np.ndarray  # N
     in_analysis: np.ndarray  # bool, sample inside the analysis section
     stats: ContactForceStats
+    stage_travel: np.ndarray | None = None  # m, (n_samples, n_stages) stage on the one below, from the working position
+    stop_force: np.ndarray | None = None  # N, (n_samples, n_stages) bump-stop force on each stage (+ up)
 
 
 @dataclass(frozen=True, kw_only=True)

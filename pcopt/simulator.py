@@ -19,7 +19,7 @@ from . import metrics
 from .errors import InputError, SimulationError
 from .fem import band
 from .fem.assemble import constrain
-from .fem.bundles import Droppers, FactorisedCatenary, Newmark, Outputs, Pantographs, State
+from .fem.bundles import Droppers, FactorisedCatenary, Newmark, Outputs, State
 from .fem.dynamics import integrate
 from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
@@ -120,11 +120,15 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
                     stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
                     response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
-    pans = Pantographs(Kinv=pan.Kinv, M=pan.M, C=pan.C, force=pan.force, x0=x0, speed=float(v), z_ref=float(z_ref),
-                       k_contact=float(scenario.contact_stiffness))
-    run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy())
+    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1)
+    n_s = len(pantograph.stages)
+    run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
+                stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
+    travel, stop_force = np.zeros((n_steps + 1, n_p, n_s)), np.zeros((n_steps + 1, n_p, n_s))
+    travel[0] = np.diff(y, axis=1, prepend=0.0)
     bad = integrate(cat, Newmark(a0=a0, a1=a1, a2=a2, dt=float(dt)), drop, pans, run,
-                    Outputs(force=force, x=xs, dropper=dropper, uplift=uplift), n_steps)
+                    Outputs(force=force, x=xs, dropper=dropper, uplift=uplift, stage_travel=travel,
+                            stop_force=stop_force), n_steps)
     if bad >= 0:
         raise SimulationError("the time integration diverged (non-finite or runaway state)",
                               time=bad * dt, position=float(x0[-1] + v * bad * dt))
@@ -136,7 +140,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
         inside = (xs[:, p] >= section[0]) & (xs[:, p] <= section[1])
         results.append(PantographResult(time=t, position=xs[:, p].copy(), force_raw=raw.copy(),
                                         force_filtered=filtered, in_analysis=inside,
-                                        stats=metrics.contact_force_stats(raw, filtered, inside)))
+                                        stats=metrics.contact_force_stats(raw, filtered, inside),
+                                        stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy()))
     in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
     max_uplift = float(np.max(uplift[:, in_section]))
     return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x,

@@ -62,6 +62,18 @@ class Pantographs(NamedTuple):
     speed: float  # m/s
     z_ref: float  # m, head reference height (static contact-wire height at a support, pressed in)
     k_contact: float  # N/m, penalty contact stiffness
+    # stage links (stage i on stage i - 1, the roof below the first); travel from the working position
+    stage_response: np.ndarray  # (n_s, n_s) column i: displacements under a unit force pair on link i
+    stage_compliance: np.ndarray  # (n_s, n_s) link travel under unit link force pairs
+    head_stage: np.ndarray  # (n_s,) head displacement under a unit force pair on link i
+    stage_head: np.ndarray  # (n_s,) link travel under a unit upward force on the head
+    clearance_up: np.ndarray  # (n_s,) m, inf = no stop
+    clearance_down: np.ndarray  # (n_s,) m, inf = no stop
+    stop_stiffness: np.ndarray  # (n_s,) N/m, 0 = no stop
+    extra_damping_extension: np.ndarray  # (n_s,) N s/m beyond the symmetric damping in C
+    extra_damping_compression: np.ndarray  # (n_s,) N s/m
+    rate_per_travel: float  # 1/s, d(velocity)/d(displacement) of the Newmark update at n+1 (gamma/(beta dt))
+    nonlinear: bool  # any stop or direction-dependent damper (False: the linear chain, no stage unknowns)
 
 
 class State(NamedTuple):
@@ -75,6 +87,8 @@ class State(NamedTuple):
     ya: np.ndarray  # (n_p, n_s)
     active: np.ndarray  # (n_p,) bool, in contact
     slack: np.ndarray  # (n_d,) bool, dropper slack
+    stop: np.ndarray  # (n_p, n_s) int, bump stop engaged: +1 upper, -1 lower, 0 none
+    extending: np.ndarray  # (n_p, n_s) bool, link velocity > 0 (selects the damping coefficient)
 
 
 class Outputs(NamedTuple):
@@ -84,6 +98,8 @@ class Outputs(NamedTuple):
     x: np.ndarray  # (n_steps + 1, n_p) m, pantograph positions
     dropper: np.ndarray  # (n_steps + 1, n_d) N, dropper forces
     uplift: np.ndarray  # (n_steps + 1, n_sup) m, contact-wire displacement at the supports
+    stage_travel: np.ndarray  # (n_steps + 1, n_p, n_s) m, link travel from the working position
+    stop_force: np.ndarray  # (n_steps + 1, n_p, n_s) N, bump-stop force on the stage (+ up)
 
 
 class StepPredictor(NamedTuple):
@@ -95,6 +111,8 @@ class StepPredictor(NamedTuple):
     response_lo: np.ndarray  # (n_p,) first DOF of each window
     gap: np.ndarray  # (n_p,) m, penetration of the predictor (no correction force)
     dropper_stretch: np.ndarray  # (n_d,) m, change of dropper elongation in the predictor
+    stage_travel: np.ndarray  # (n_p, n_s) m, link travel of the predictor (filled if pans.nonlinear)
+    stage_rate: np.ndarray  # (n_p, n_s) m/s, link velocity of the predictor
 
 
 class Corrections(NamedTuple):
@@ -102,3 +120,5 @@ class Corrections(NamedTuple):
 
     contact: np.ndarray  # (n_p,) N, contact forces
     dropper: np.ndarray  # (n_d,) N, actual minus linear dropper force
+    stop: np.ndarray  # (n_p, n_s) N, bump-stop force on each link (+ extends it)
+    damper: np.ndarray  # (n_p, n_s) N, direction-dependent minus symmetric damper force on each link

@@ -1,10 +1,15 @@
-"""The in-step non-linear problem: contact forces and slack-dropper corrections.
+"""The in-step non-linear problem: contact forces, slack-dropper and pantograph-link corrections.
 
-Unknowns are the force of every pantograph in contact (lambda = k_c * penetration) and the
+Unknowns are the force of every pantograph in contact (lambda = k_c * penetration), the
 correction s_j = T_j - T_lin,j of every slack dropper (the actual tension-only force minus
-the linear spring in the factorised matrix). Their responses z are known (windowed solves),
-so for a guess of the active sets the problem is a small dense linear system; the sets are
-updated from the solution until they no longer change.
+the linear spring in the factorised matrix) and, for non-linear pantographs, the force of
+every engaged bump stop (sigma = -k_stop * travel beyond the clearance) and the correction
+delta = -(c_dir - c) * link velocity of every direction-dependent damper (the coefficient of
+the direction the link moves in, minus the symmetric one in the chain matrix). Their
+responses are known (windowed solves; the condensed chain for the links, with the Newmark
+velocity affine in the displacement at n+1), so for a guess of the sets (contact, slack,
+stops, damper directions) the problem is a small dense linear system; the sets are updated
+from the solution until they no longer change.
 """
 from __future__ import annotations
 
@@ -47,7 +52,9 @@ def solve_active_set(pred, pans, drop, state, corr):
     ghh = pans.Kinv[head, head]
     active, slack, lam, s = state.active, state.slack, corr.contact, corr.dropper
     n_p, n_d = len(cp), len(d_c)
+    n_s, nonlinear = pans.Kinv.shape[0], pans.nonlinear
     idx = np.empty(n_p + n_d, dtype=np.int64)  # >= 0: pantograph p; < 0: dropper -(j + 1)
+    links = np.empty(2 * n_p * n_s if nonlinear else 0, dtype=np.int64)  # p * n_s + i, + n_p * n_s for a damper
     for _ in range(MAX_ITERATIONS):
         m = 0
         for p in range(n_p):
@@ -62,11 +69,14 @@ def solve_active_set(pred, pans, drop, state, corr):
         for j in range(n_d):  # droppers slack at rest but taut now: a constant correction
             if (not slack[j]) and d_e0[j] < 0.0:
                 s[j] = d_k[j] * d_e0[j]
+        m0 = m
+        if nonlinear:
+            m = m0 + _list_links(pans, state, links)
         A = np.zeros((m, m))
         b = np.zeros(m)
-        for i in range(m):
+        for i in range(m0):
             ai = idx[i]
-            for k in range(m):
+            for k in range(m0):
                 ak = idx[k]
                 z = zp[ak] if ak >= 0 else Zd[-ak - 1]
                 lo = zp_lo[ak] if ak >= 0 else Zd_lo[-ak - 1]
@@ -87,6 +97,8 @@ def solve_active_set(pred, pans, drop, state, corr):
                         b[i] -= s[j] * _seen_by_contact(Zd[j], Zd_lo[j], gs[ai], Ns[ai])
                     else:
                         b[i] -= s[j] * _seen_by_dropper(Zd[j], Zd_lo[j], d_c[-ai - 1], d_m[-ai - 1])
+        if m > m0:
+            _link_rows(pred, pans, state, idx, m0, links, A, b)
         if m == 1:
             sol = b / A[0, 0]
         elif m > 1:
@@ -94,15 +106,29 @@ def solve_active_set(pred, pans, drop, state, corr):
         else:
             sol = b
         lam[:] = 0.0
-        for i in range(m):
+        for i in range(m0):
             if idx[i] >= 0:
                 lam[idx[i]] = sol[i]
             else:
                 s[-idx[i] - 1] = sol[i]
+        if nonlinear:
+            corr.stop[:] = 0.0
+            corr.damper[:] = 0.0
+            for r in range(m - m0):
+                key = links[r]
+                if key < n_p * n_s:
+                    corr.stop[key // n_s, key % n_s] = sol[m0 + r]
+                else:
+                    corr.damper[(key - n_p * n_s) // n_s, key % n_s] = sol[m0 + r]
         nz = np.flatnonzero(s)
         changed = False
         for p in range(n_p):
             pen = cp[p] - lam[p] * ghh
+            if nonlinear:
+                for i in range(n_s):
+                    f = corr.stop[p, i] + corr.damper[p, i]
+                    if f != 0.0:
+                        pen += f * pans.head_stage[i]
             for pp in range(n_p):
                 if lam[pp] != 0.0:
                     pen -= lam[pp] * _seen_by_contact(zp[pp], zp_lo[pp], gs[p], Ns[p])
@@ -122,6 +148,90 @@ def solve_active_set(pred, pans, drop, state, corr):
             if now != slack[j]:
                 slack[j] = now
                 changed = True
+        if nonlinear and _update_links(pred, pans, state, corr):
+            changed = True
         if not changed:
             return True
     return False
+
+
+@njit(cache=True)
+def _list_links(pans, state, links):
+    """Fill ``links`` with the link unknowns of the present sets; returns their number."""
+    n_p, n_s = state.stop.shape
+    r = 0
+    for p in range(n_p):
+        for i in range(n_s):
+            if state.stop[p, i] != 0:
+                links[r] = p * n_s + i
+                r += 1
+    for p in range(n_p):
+        for i in range(n_s):
+            extra = pans.extra_damping_extension[i] if state.extending[p, i] else pans.extra_damping_compression[i]
+            if extra != 0.0:
+                links[r] = n_p * n_s + p * n_s + i
+                r += 1
+    return r
+
+
+@njit(cache=True)
+def _link_rows(pred, pans, state, idx, m0, links, A, b):
+    """Rows and columns of the link unknowns (after the m0 contact and dropper ones).
+
+    Stop on link i:   sigma / k_stop + travel_i = clearance (+up / -down), travel_i = predictor
+                      + sum_k G_ik f_k - lambda g_i, with f the link forces, G the link
+                      compliance and g the link travel under a unit upward head force;
+    damper on link i: delta / ((c_dir - c) a) + travel_i - predictor = -rate_i / a, with a the
+                      Newmark d(velocity)/d(displacement);
+    contact row:      the head rises by h_k per unit link force (-h_k in the penetration).
+    """
+    n_p, n_s = state.stop.shape
+    G, g, h, rate = pans.stage_compliance, pans.stage_head, pans.head_stage, pans.rate_per_travel
+    for r in range(A.shape[0] - m0):
+        key = links[r]
+        damper = key >= n_p * n_s
+        p, i = (key % (n_p * n_s)) // n_s, key % n_s
+        row = m0 + r
+        for c in range(A.shape[0] - m0):
+            other = links[c] % (n_p * n_s)
+            if other // n_s == p:
+                A[row, m0 + c] = G[i, other % n_s]
+        for c in range(m0):
+            if idx[c] == p:  # the contact force of the same pantograph (pushes its head down)
+                A[row, c] = -g[i]
+                A[c, row] = -h[i]
+        if damper:
+            extra = pans.extra_damping_extension[i] if state.extending[p, i] else pans.extra_damping_compression[i]
+            A[row, row] += 1.0 / (extra * rate)
+            b[row] = -pred.stage_rate[p, i] / rate
+        else:
+            A[row, row] += 1.0 / pans.stop_stiffness[i]
+            target = pans.clearance_up[i] if state.stop[p, i] > 0 else -pans.clearance_down[i]
+            b[row] = target - pred.stage_travel[p, i]
+
+
+@njit(cache=True)
+def _update_links(pred, pans, state, corr):
+    """Stops engaged and damper directions from the present solution; True if a set changed."""
+    n_p, n_s = state.stop.shape
+    G, g, rate = pans.stage_compliance, pans.stage_head, pans.rate_per_travel
+    changed = False
+    for p in range(n_p):
+        for i in range(n_s):
+            moved = -corr.contact[p] * g[i]
+            for k in range(n_s):
+                f = corr.stop[p, k] + corr.damper[p, k]
+                if f != 0.0:
+                    moved += G[i, k] * f
+            if pans.stop_stiffness[i] > 0.0:
+                travel = pred.stage_travel[p, i] + moved
+                now = 1 if travel > pans.clearance_up[i] else (-1 if travel < -pans.clearance_down[i] else 0)
+                if now != state.stop[p, i]:
+                    state.stop[p, i] = now
+                    changed = True
+            extending = pred.stage_rate[p, i] + rate * moved > 0.0
+            if extending != state.extending[p, i]:
+                state.extending[p, i] = extending
+                if pans.extra_damping_extension[i] != pans.extra_damping_compression[i]:
+                    changed = True
+    return changed

@@ -7,6 +7,8 @@ are local (the time-stepping matrix is mass-dominated, so a point load's respons
 within a few elements): each correction's response is a windowed solve, and a small dense
 active-set problem for the contact forces and slack-dropper corrections is solved inside
 every step until the contact and slack sets stop changing (nothing is lagged by a step).
+The pantographs are condensed chains; bump stops and direction-dependent dampers of their
+stages are further unknowns of the same in-step problem (see corrections.py).
 """
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from . import band
-from .bundles import Corrections, StepPredictor
+from .bundles import Corrections, Droppers, StepPredictor
 from .corrections import solve_active_set
 
 
@@ -47,6 +49,48 @@ def _small_matvec(A, x):
 
 
 @njit(cache=True)
+def _pantograph_predictor(pans, scheme, state, p, y_lin, pred):
+    """Fill ``y_lin`` with pantograph p's linear predictor; its link travel and rate if the chain is non-linear."""
+    a0, a1, a2, dt = scheme.a0, scheme.a1, scheme.a2, scheme.dt
+    y, yv, ya = state.y[p], state.yv[p], state.ya[p]
+    rp = pans.force + _small_matvec(pans.M, a0 * y + a2 * yv + ya) + _small_matvec(pans.C, a1 * y + yv)
+    y_lin[:] = _small_matvec(pans.Kinv, rp)
+    if pans.nonlinear:
+        below_y, below_v = 0.0, 0.0
+        for i in range(len(y)):
+            an = a0 * (y_lin[i] - y[i]) - a2 * yv[i] - ya[i]
+            vi = yv[i] + 0.5 * dt * (ya[i] + an)
+            pred.stage_travel[p, i] = y_lin[i] - below_y
+            pred.stage_rate[p, i] = vi - below_v
+            below_y, below_v = y_lin[i], vi
+
+
+@njit(cache=True)
+def _pantograph_update(pans, scheme, state, corr, p, y_lin, out, row):
+    """Newmark update of pantograph p from its predictor and the corrections; fills output ``row``.
+    Returns the head displacement (m)."""
+    a0, a2, dt = scheme.a0, scheme.a2, scheme.dt
+    head = len(y_lin) - 1
+    y_new = y_lin - corr.contact[p] * pans.Kinv[:, head]
+    if pans.nonlinear:
+        for i in range(len(y_lin)):
+            f = corr.stop[p, i] + corr.damper[p, i]
+            if f != 0.0:
+                y_new += f * pans.stage_response[:, i]
+    y, yv, ya = state.y[p], state.yv[p], state.ya[p]
+    an = a0 * (y_new - y) - a2 * yv - ya
+    yv += 0.5 * dt * (ya + an)
+    ya[:] = an
+    y[:] = y_new
+    below = 0.0
+    for i in range(len(y_new)):
+        out.stage_travel[row, p, i] = y_new[i] - below
+        out.stop_force[row, p, i] = corr.stop[p, i]
+        below = y_new[i]
+    return y_new[head]
+
+
+@njit(cache=True)
 def integrate(cat, scheme, drop, pans, state, out, n_steps):
     """Advance ``n_steps``; returns the step at which the state ran away, or -1.
 
@@ -62,10 +106,10 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
     d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
                                       drop.response, drop.response_lo)
     tension_only = drop.tension_only
-    pan_Kinv, pan_M, pan_C, pan_f, x0, speed, z_ref = pans.Kinv, pans.M, pans.C, pans.force, pans.x0, pans.speed, pans.z_ref
-    u, v, a, y, yv, ya = state.u, state.v, state.a, state.y, state.yv, state.ya
+    x0, speed, z_ref = pans.x0, pans.speed, pans.z_ref
+    u, v, a = state.u, state.v, state.a
     out_force, out_x, out_dropper, out_uplift = out.force, out.x, out.dropper, out.uplift
-    n, n_p, n_d, n_s = len(u), len(x0), len(d_c), pan_M.shape[0]
+    n, n_p, n_d, n_s = len(u), len(x0), len(d_c), pans.M.shape[0]
     head = n_s - 1
     bw = lrow.shape[1] - 1
     pv = np.zeros(n + 2 * bw)
@@ -85,8 +129,8 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
     cp = np.empty(n_p)
     y_lin = np.empty((n_p, n_s))
     dlin = np.empty(n_d)
-    pred = StepPredictor(gs, Ns, zp, zp_lo, cp, dlin)
-    corr = Corrections(np.zeros(n_p), np.zeros(n_d))
+    pred = StepPredictor(gs, Ns, zp, zp_lo, cp, dlin, np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
+    corr = Corrections(np.zeros(n_p), np.zeros(n_d), np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
     lam, s = corr.contact, corr.dropper
     for step in range(n_steps):
         t = (step + 1) * dt
@@ -96,8 +140,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
             g, N = contact_shape(x_nodes, xp, dof_contact)
             gs[p] = g
             Ns[p] = N
-            rp = pan_f + _small_matvec(pan_M, a0 * y[p] + a2 * yv[p] + ya[p]) + _small_matvec(pan_C, a1 * y[p] + yv[p])
-            y_lin[p] = _small_matvec(pan_Kinv, rp)
+            _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred)
             lo = max(0, g[0] - pad)
             hi = min(n - 1, g[3] + pad)
             if g[0] != win_lo[p]:  # a new element: factorise its window once
@@ -134,13 +177,9 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
             pv[bw + i] = a0 * u[i] + a2 * v[i] + a[i]
             qv[bw + i] = a1 * u[i] + v[i]
         for p in range(n_p):
-            y_new = y_lin[p] - lam[p] * pan_Kinv[:, head]
-            an = a0 * (y_new - y[p]) - a2 * yv[p] - ya[p]
-            yv[p] += 0.5 * dt * (ya[p] + an)
-            ya[p] = an
-            y[p] = y_new
+            z_head = _pantograph_update(pans, scheme, state, corr, p, y_lin[p], out, step + 1)
             out_force[step + 1, p] = lam[p]
-            if not (np.isfinite(lam[p]) and abs(lam[p]) < 1e6 and abs(y_new[head]) < 100.0):
+            if not (np.isfinite(lam[p]) and abs(lam[p]) < 1e6 and abs(z_head) < 100.0):
                 return step + 1
         for j in range(n_d):
             e = d_e0[j] + u[d_m[j]] - u[d_c[j]]
@@ -149,4 +188,29 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
             out_uplift[step + 1, k] = u[sup_dofs[k]]
         if not np.isfinite(u[d_c[0]]):
             return step + 1
+    return -1
+
+
+@njit(cache=True)
+def advance_free_pantographs(scheme, pans, state, out, n_steps):
+    """Advance pantographs that touch no wire over ``n_steps`` with the predictor, in-step solve
+    (stops and damper directions) and update of :func:`integrate`, for checks of the chain
+    alone. ``state.u``/``v``/``a`` and ``out.force``/``x``/``dropper``/``uplift`` are not used.
+    Returns the step at which the in-step solve did not settle, or -1."""
+    n_p, n_s = state.y.shape
+    drop = Droppers(np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0), np.empty(0),
+                    np.zeros((0, 1)), np.empty(0, dtype=np.int64), False)
+    pred = StepPredictor(np.zeros((n_p, 4), dtype=np.int64), np.zeros((n_p, 4)), np.zeros((n_p, 1)),
+                         np.zeros(n_p, dtype=np.int64), np.full(n_p, -np.inf), np.empty(0), np.zeros((n_p, n_s)),
+                         np.zeros((n_p, n_s)))
+    corr = Corrections(np.zeros(n_p), np.empty(0), np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
+    y_lin = np.empty((n_p, n_s))
+    state.active[:] = False
+    for step in range(n_steps):
+        for p in range(n_p):
+            _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred)
+        if not solve_active_set(pred, pans, drop, state, corr):
+            return step + 1
+        for p in range(n_p):
+            _pantograph_update(pans, scheme, state, corr, p, y_lin[p], out, step + 1)
     return -1

@@ -9,6 +9,7 @@ from ..errors import InputError, SimulationError
 from ..model import Pantograph
 from . import band
 from .assemble import Assembly, constrain
+from .bundles import Pantographs
 from .dynamics import contact_shape
 from .mesh import Mesh
 from .static import StaticState
@@ -19,17 +20,40 @@ WINDOW_TOLERANCE = 1e-13  # responses below this fraction of the peak are outsid
 @dataclass(frozen=True, kw_only=True)
 class PantographMatrices:
     M: np.ndarray  # kg, (n_s, n_s), stages from the roof up
-    C: np.ndarray  # N s/m
+    C: np.ndarray  # N s/m, with each stage's symmetric damping
     K: np.ndarray  # N/m
     Kinv: np.ndarray  # inverse of the time-stepping matrix K + a0 M + a1 C
     force: np.ndarray  # N, uplift (+ aerodynamic force) on the frame
+    # the stage links (stage i on stage i - 1, the roof below the first): travel r = B y
+    stage_response: np.ndarray  # (n_s, n_s) column i: Kinv (B^T e_i), displacements under a unit pair on link i
+    stage_compliance: np.ndarray  # (n_s, n_s) B Kinv B^T, link travel under unit link force pairs
+    head_stage: np.ndarray  # (n_s,) head displacement under a unit pair on link i (row head of stage_response)
+    stage_head: np.ndarray  # (n_s,) link travel under a unit upward force on the head: B Kinv e_head
+    clearance_up: np.ndarray  # (n_s,) m, inf = no stop
+    clearance_down: np.ndarray  # (n_s,) m, inf = no stop
+    stop_stiffness: np.ndarray  # (n_s,) N/m, 0 = no stop
+    extra_damping_extension: np.ndarray  # (n_s,) N s/m, extension coefficient minus the symmetric damping
+    extra_damping_compression: np.ndarray  # (n_s,) N s/m
+    nonlinear: bool  # any stop or direction-dependent damper
+
+    def bundle(self, *, x0: np.ndarray, speed: float, z_ref: float, k_contact: float, rate_per_travel: float) -> Pantographs:
+        """The kernels' view of ``len(x0)`` such pantographs (see :class:`bundles.Pantographs`)."""
+        return Pantographs(Kinv=self.Kinv, M=self.M, C=self.C, force=self.force, x0=np.asarray(x0, float),
+                           speed=float(speed), z_ref=float(z_ref), k_contact=float(k_contact),
+                           stage_response=self.stage_response, stage_compliance=self.stage_compliance,
+                           head_stage=self.head_stage, stage_head=self.stage_head, clearance_up=self.clearance_up,
+                           clearance_down=self.clearance_down, stop_stiffness=self.stop_stiffness,
+                           extra_damping_extension=self.extra_damping_extension,
+                           extra_damping_compression=self.extra_damping_compression,
+                           rate_per_travel=float(rate_per_travel), nonlinear=self.nonlinear)
 
 
 def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: float) -> PantographMatrices:
     """Chain matrices about the reference state: the head pressing a rigid wire at the support
     height with the static uplift, every spring above the frame carrying it, the frame spring
     at rest. So a pantograph on a rigid wire presses with exactly its static uplift, and only
-    the aerodynamic part of the frame force is left as an external load there."""
+    the aerodynamic part of the frame force is left as an external load there. The reference
+    state is the static working position from which bump-stop clearances are measured."""
     n = len(pantograph.stages)
     M, C, K = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
     for i, stage in enumerate(pantograph.stages):
@@ -43,7 +67,18 @@ def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: flo
     force = np.zeros(n)
     force[0] = pantograph.uplift_at(speed) - pantograph.static_uplift
     force[-1] += pantograph.static_uplift  # carried up the preloaded springs to the head
-    return PantographMatrices(M=M, C=C, K=K, Kinv=np.linalg.inv(K + a0 * M + a1 * C), force=force)
+    Kinv = np.linalg.inv(K + a0 * M + a1 * C)
+    B = np.eye(n) - np.eye(n, k=-1)
+    stages = pantograph.stages
+    up, down = (np.array([s.clearances[k] for s in stages]) for k in (0, 1))
+    ext, comp = (np.array([s.directional_damping[k] - s.damping for s in stages]) for k in (0, 1))
+    k_stop = np.array([float(s.stop_stiffness) if s.has_stops else 0.0 for s in stages])
+    response = Kinv @ B.T
+    return PantographMatrices(M=M, C=C, K=K, Kinv=Kinv, force=force, stage_response=np.ascontiguousarray(response),
+                              stage_compliance=B @ response, head_stage=response[-1].copy(),
+                              stage_head=B @ Kinv[:, -1], clearance_up=up, clearance_down=down,
+                              stop_stiffness=k_stop, extra_damping_extension=ext, extra_damping_compression=comp,
+                              nonlinear=bool(np.any(k_stop > 0.0) or np.any(ext != 0.0) or np.any(comp != 0.0)))
 
 
 def influence_pad(L: np.ndarray, mesh: Mesh) -> int:
@@ -120,4 +155,8 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
     else:
         raise SimulationError("the static start did not settle (dropper slack iteration)")
     y = np.array([y_free - lp * kp_inv[:, head] for lp in lam])
+    travel = y - np.concatenate([np.zeros((len(x0), 1)), y[:, :-1]], axis=1)
+    for stage in np.flatnonzero(np.any((travel >= pan.clearance_up) | (-travel >= pan.clearance_down), axis=0)):
+        raise InputError(field=f"pantograph.stages[{stage}]", reason=f"starts on its bump stop: static travel "
+                         f"{np.abs(travel[:, stage]).max() * 1e3:.2f} mm from the working position reaches the clearance")
     return InitialState(u=u, y=y, force=lam, active=np.ones(len(x0), dtype=bool), slack=slack, dropper_delta=delta)

@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from .catenary import Catenary
-from .pantograph import Pantograph
+from .pantograph import Pantograph, PantographStage
 from .scenario import Scenario
 
 UNITS = {"span_length": "m", "encumbrance": "m", "dropper_positions": "m from the span start",
@@ -16,7 +16,15 @@ UNITS = {"span_length": "m", "encumbrance": "m", "dropper_positions": "m from th
          "steady_arm_stiffness": "N/m", "steady_arm_mass": "kg", "messenger_support_stiffness": "N/m",
          "messenger_support_mass": "kg", "tension_efficiency": "eta: tension at rest = eta T",
          "mass_per_length": "kg/m", "tension": "N", "bending_stiffness": "N m^2 (EI)", "alpha": "1/s", "beta": "s",
-         "static_uplift": "N", "aero_coefficient": "N/(m/s)^2", "mass": "kg", "stiffness": "N/m", "damping": "N s/m"}
+         "static_uplift": "N", "aero_coefficient": "N/(m/s)^2", "mass": "kg", "stiffness": "N/m", "damping": "N s/m",
+         "stop_clearance_up": "m of extension from the working position to the upper stop",
+         "stop_clearance_down": "m of compression from the working position to the lower stop",
+         "stop_stiffness": "N/m, both stops", "damping_extension": "N s/m while the stage extends",
+         "damping_compression": "N s/m while the stage compresses"}
+# optional pantograph-stage fields written as a commented line when unset (what leaving them out means)
+UNSET = {"stop_clearance_up": "no upper stop", "stop_clearance_down": "no lower stop",
+         "stop_stiffness": "none (must be given with a clearance)", "damping_extension": "the symmetric damping",
+         "damping_compression": "the symmetric damping"}
 
 
 def dump(*, catenary: Catenary | None = None, pantograph: Pantograph | None = None,
@@ -40,6 +48,8 @@ def _write_table(lines: list[str], header: str, obj: Any, array: bool = False) -
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         if value is None:
+            if isinstance(obj, PantographStage) and f.name in UNSET:
+                lines.append(f"# {f.name} =  # {UNITS[f.name]}; unset: {UNSET[f.name]}")
             continue
         if dataclasses.is_dataclass(value) or (isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0])):
             later.append((f.name, value))
