@@ -193,7 +193,8 @@ damping_compression = 30.0
     assert head.directional_damping == (5.0, 30.0)
     assert toml_io.loads(toml_io.dump(pantograph=model.pantograph)).pantograph == model.pantograph
     listing = toml_io.dump(pantograph=builtin_pantograph("en50318-2002"))
-    for key in ("stop_clearance_up", "stop_clearance_down", "stop_stiffness", "damping_extension", "damping_compression"):
+    for key in ("stop_clearance_up", "stop_clearance_down", "stop_stiffness", "damping_extension",
+                "damping_compression"):
         assert f"# {key} =" in listing
     path = tmp_path / "bad.toml"
     path.write_text(text.replace("stop_stiffness = 1e4", "stop_stiffness = 'stiff'"))

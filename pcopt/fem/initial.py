@@ -36,7 +36,8 @@ class PantographMatrices:
     extra_damping_compression: np.ndarray  # (n_s,) N s/m
     nonlinear: bool  # any stop or direction-dependent damper
 
-    def bundle(self, *, x0: np.ndarray, speed: float, z_ref: float, k_contact: float, rate_per_travel: float) -> Pantographs:
+    def bundle(self, *, x0: np.ndarray, speed: float, z_ref: float, k_contact: float,
+               rate_per_travel: float) -> Pantographs:
         """The kernels' view of ``len(x0)`` such pantographs (see :class:`bundles.Pantographs`)."""
         return Pantographs(Kinv=self.Kinv, M=self.M, C=self.C, force=self.force, x0=np.asarray(x0, float),
                            speed=float(speed), z_ref=float(z_ref), k_contact=float(k_contact),
@@ -158,5 +159,6 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
     travel = y - np.concatenate([np.zeros((len(x0), 1)), y[:, :-1]], axis=1)
     for stage in np.flatnonzero(np.any((travel >= pan.clearance_up) | (-travel >= pan.clearance_down), axis=0)):
         raise InputError(field=f"pantograph.stages[{stage}]", reason=f"starts on its bump stop: static travel "
-                         f"{np.abs(travel[:, stage]).max() * 1e3:.2f} mm from the working position reaches the clearance")
+                         f"{np.abs(travel[:, stage]).max() * 1e3:.2f} mm from the working position reaches "
+                         "the clearance")
     return InitialState(u=u, y=y, force=lam, active=np.ones(len(x0), dtype=bool), slack=slack, dropper_delta=delta)
