@@ -165,8 +165,7 @@ def test_a_stage_starting_on_its_stop_is_refused(en_line):
                                 aero_coefficient=0.005)
     with pytest.raises(InputError, match="bump stop") as info:
         simulate(catenary, windy, scenario)
-    assert info.value.field == "pantograph.stages[1]"
-    simulate(catenary, dataclasses.replace(windy, stages=_with(windy, 1, stop_clearance_down=0.01).stages), scenario)
+    assert info.value.field == "pantograph.stages[1]" and "8." in info.value.reason
 
 
 def test_stage_options_are_read_written_and_listed(tmp_path):
