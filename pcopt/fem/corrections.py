@@ -44,8 +44,10 @@ def _seen_by_dropper(z, lo, dc, dm):
 
 @njit(cache=True)
 def solve_active_set(pred, pans, drop, state, corr):
-    """Fill ``corr`` (contact forces, dropper corrections) and update the contact and slack sets
-    of ``state`` for the predictor ``pred`` (bundles.StepPredictor). False if they do not settle."""
+    """Fill ``corr`` (contact forces, dropper corrections; for non-linear pantographs also stop
+    forces and damper corrections) and update the sets of ``state`` (contact, slack, stops,
+    damper directions) for the predictor ``pred`` (bundles.StepPredictor). False if they do
+    not settle within MAX_ITERATIONS."""
     gs, Ns, zp, zp_lo, cp, dlin = pred.dofs, pred.shape, pred.response, pred.response_lo, pred.gap, pred.dropper_stretch
     d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
                                       drop.response, drop.response_lo)
