@@ -19,6 +19,7 @@ from . import metrics
 from .errors import InputError, SimulationError
 from .fem import band
 from .fem.assemble import constrain
+from .fem.bundles import Droppers, FactorisedCatenary, Newmark, Outputs, State
 from .fem.dynamics import integrate
 from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
@@ -141,16 +142,26 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     u, y = init.u.copy(), init.y.copy()
     vel, acc = np.zeros_like(u), np.zeros_like(u)
     yv, ya = np.zeros_like(y), np.zeros_like(y)
-    consts = np.array([a0, a1, a2, dt])
     lrow, lcol, inv_diag = band.factor_layouts(L)
     free = np.ones(len(u))
     free[asm.end_dofs] = 0.0
-    bad = integrate(lrow, lcol, inv_diag, keff, *band.csr_pair(asm.M, asm.C), free, state.q, mesh.x_contact, mesh.dof_contact, consts,
-                    asm.dropper_dofs[:, 0].copy(), asm.dropper_dofs[:, 1].copy(), asm.dropper_stiffness,
-                    state.dropper_elongation, Zd, Zd_lo, pan.Kinv, pan.M, pan.C, pan.force, x0, v, z_ref,
-                    scenario.contact_stiffness, pad, n_steps, u, vel, acc, y, yv, ya,
-                    init.active.copy(), init.slack.copy(), force, xs, dropper, sup_dofs.copy(), uplift,
-                    catenary.tension_only_droppers)
+    indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
+    cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr, mc_indices=indices,
+                             m_values=m_values, c_values=c_values, free=free, q_static=state.q,
+                             x_contact=mesh.x_contact, dof_contact=mesh.dof_contact, support_dofs=sup_dofs.copy(),
+                             pad=int(pad))
+    drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
+                    stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
+                    response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
+    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1)
+    n_s = len(pantograph.stages)
+    run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
+                stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
+    travel, stop_force = np.zeros((n_steps + 1, n_p, n_s)), np.zeros((n_steps + 1, n_p, n_s))
+    travel[0] = np.diff(y, axis=1, prepend=0.0)
+    bad = integrate(cat, Newmark(a0=a0, a1=a1, a2=a2, dt=float(dt)), drop, pans, run,
+                    Outputs(force=force, x=xs, dropper=dropper, uplift=uplift, stage_travel=travel,
+                            stop_force=stop_force), n_steps)
     if bad >= 0:
         from .checks import divergence_causes
 
@@ -165,7 +176,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
         inside = (xs[:, p] >= section[0]) & (xs[:, p] <= section[1])
         results.append(PantographResult(time=t, position=xs[:, p].copy(), force_raw=raw.copy(),
                                         force_filtered=filtered, in_analysis=inside,
-                                        stats=metrics.contact_force_stats(raw, filtered, inside)))
+                                        stats=metrics.contact_force_stats(raw, filtered, inside),
+                                        stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy()))
     in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
     max_uplift = float(np.max(uplift[:, in_section]))
     return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x,

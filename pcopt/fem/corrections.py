@@ -1,15 +1,22 @@
-"""The in-step non-linear problem: contact forces and slack-dropper corrections.
+"""The in-step non-linear problem: contact forces, slack-dropper and pantograph-link corrections.
 
-Unknowns are the force of every pantograph in contact (lambda = k_c * penetration) and the
+Unknowns are the force of every pantograph in contact (lambda = k_c * penetration), the
 correction s_j = T_j - T_lin,j of every slack dropper (the actual tension-only force minus
-the linear spring in the factorised matrix). Their responses z are known (windowed solves),
-so for a guess of the active sets the problem is a small dense linear system; the sets are
-updated from the solution until they no longer change.
+the linear spring in the factorised matrix) and, for non-linear pantographs, the force of
+every engaged bump stop (sigma = -k_stop * travel beyond the clearance) and the correction
+delta = -(c_dir - c) * link velocity of every direction-dependent damper (the coefficient of
+the direction the link moves in, minus the symmetric one in the chain matrix). Their
+responses are known (windowed solves; the condensed chain for the links, with the Newmark
+velocity affine in the displacement at n+1), so for a guess of the sets (contact, slack,
+stops, damper directions) the problem is a small dense linear system; the sets are updated
+from the solution until they no longer change.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from .links import link_rows, list_links, update_links
 
 MAX_ITERATIONS = 60
 
@@ -36,11 +43,22 @@ def _seen_by_dropper(z, lo, dc, dm):
 
 
 @njit(cache=True)
-def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0, dlin, Zd, Zd_lo,
-                     active, slack, lam, s, tension_only):
-    """Fill ``lam`` (contact forces) and ``s`` (dropper corrections); update the sets. False if not settled."""
+def solve_active_set(pred, pans, drop, state, corr):
+    """Fill ``corr`` (contact forces, dropper corrections; for non-linear pantographs also stop
+    forces and damper corrections) and update the sets of ``state`` (contact, slack, stops,
+    damper directions) for the predictor ``pred`` (bundles.StepPredictor). False if they do
+    not settle within MAX_ITERATIONS."""
+    gs, Ns, zp, zp_lo, cp, dlin = pred.dofs, pred.shape, pred.response, pred.response_lo, pred.gap, pred.dropper_stretch
+    d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
+                                      drop.response, drop.response_lo)
+    tension_only, k_contact = drop.tension_only, pans.k_contact
+    head = pans.Kinv.shape[0] - 1
+    ghh = pans.Kinv[head, head]
+    active, slack, lam, s = state.active, state.slack, corr.contact, corr.dropper
     n_p, n_d = len(cp), len(d_c)
+    n_s, nonlinear = pans.Kinv.shape[0], pans.nonlinear
     idx = np.empty(n_p + n_d, dtype=np.int64)  # >= 0: pantograph p; < 0: dropper -(j + 1)
+    links = np.empty(2 * n_p * n_s if nonlinear else 0, dtype=np.int64)  # p * n_s + i, + n_p * n_s for a damper
     for _ in range(MAX_ITERATIONS):
         m = 0
         for p in range(n_p):
@@ -55,11 +73,14 @@ def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0,
         for j in range(n_d):  # droppers slack at rest but taut now: a constant correction
             if (not slack[j]) and d_e0[j] < 0.0:
                 s[j] = d_k[j] * d_e0[j]
+        m0 = m
+        if nonlinear:
+            m = m0 + list_links(pans, state, links)
         A = np.zeros((m, m))
         b = np.zeros(m)
-        for i in range(m):
+        for i in range(m0):
             ai = idx[i]
-            for k in range(m):
+            for k in range(m0):
                 ak = idx[k]
                 z = zp[ak] if ak >= 0 else Zd[-ak - 1]
                 lo = zp_lo[ak] if ak >= 0 else Zd_lo[-ak - 1]
@@ -80,6 +101,8 @@ def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0,
                         b[i] -= s[j] * _seen_by_contact(Zd[j], Zd_lo[j], gs[ai], Ns[ai])
                     else:
                         b[i] -= s[j] * _seen_by_dropper(Zd[j], Zd_lo[j], d_c[-ai - 1], d_m[-ai - 1])
+        if m > m0:
+            link_rows(pred, pans, state, idx, m0, links, A, b)
         if m == 1:
             sol = b / A[0, 0]
         elif m > 1:
@@ -87,15 +110,29 @@ def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0,
         else:
             sol = b
         lam[:] = 0.0
-        for i in range(m):
+        for i in range(m0):
             if idx[i] >= 0:
                 lam[idx[i]] = sol[i]
             else:
                 s[-idx[i] - 1] = sol[i]
+        if nonlinear:
+            corr.stop[:] = 0.0
+            corr.damper[:] = 0.0
+            for r in range(m - m0):
+                key = links[r]
+                if key < n_p * n_s:
+                    corr.stop[key // n_s, key % n_s] = sol[m0 + r]
+                else:
+                    corr.damper[(key - n_p * n_s) // n_s, key % n_s] = sol[m0 + r]
         nz = np.flatnonzero(s)
         changed = False
         for p in range(n_p):
             pen = cp[p] - lam[p] * ghh
+            if nonlinear:
+                for i in range(n_s):
+                    f = corr.stop[p, i] + corr.damper[p, i]
+                    if f != 0.0:
+                        pen += f * pans.head_stage[i]
             for pp in range(n_p):
                 if lam[pp] != 0.0:
                     pen -= lam[pp] * _seen_by_contact(zp[pp], zp_lo[pp], gs[p], Ns[p])
@@ -115,6 +152,9 @@ def solve_active_set(gs, Ns, zp, zp_lo, cp, ghh, k_contact, d_c, d_m, d_k, d_e0,
             if now != slack[j]:
                 slack[j] = now
                 changed = True
+        if nonlinear and update_links(pred, pans, state, corr):
+            changed = True
         if not changed:
             return True
     return False
+
