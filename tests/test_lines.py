@@ -127,7 +127,8 @@ def test_efficiency_out_of_range_is_one_clear_error(eta):
     text = f"[catenary]\nbase = 'benchmark'\n[catenary.messenger_wire]\ntension_efficiency = {eta if eta == eta else 'nan'}\n"
     with pytest.raises(InputError) as exc:
         loads(text, source="eta.toml")
-    assert str(exc.value).startswith("eta.toml: catenary.messenger_wire.tension_efficiency: must be within [0.9, 1.1]")
+    expected = "must be within [0.9, 1.1]" if eta == eta else "must be a finite number (got nan)"  # TOML nan: read as such
+    assert str(exc.value).startswith(f"eta.toml: catenary.messenger_wire.tension_efficiency: {expected}")
 
 
 # --- stitch wire and the 400 km/h built-ins -------------------------------------------------------
