@@ -31,8 +31,8 @@ from pcopt.simulator import quasi_static_contact, simulate
 from pcopt.standards import target_mean_force
 
 from .cp22_uplift import predicted_uplift, run_on_target
-from .model_settings import (UPLIFT_MODES, err, known_keys_check, load_model, number, parse_measures,
-                             parse_scenarios, parse_variables)
+from .model_settings import (UPLIFT_MODES, apply_overrides, err, known_keys_check, load_model, model_digest, number,
+                             parse_measures, parse_scenarios, parse_variables)
 
 
 class ModelProblem(Problem):
@@ -43,8 +43,10 @@ class ModelProblem(Problem):
         super().__init__(settings=settings)
         s = self.settings
         known_keys_check(s)
-        self.catenary = load_model("catenary", s.get("catenary", "benchmark"))
-        self.pantograph = load_model("pantograph", s.get("pantograph", "benchmark"))
+        self.catenary, self.pantograph = apply_overrides(s.get("overrides"), load_model("catenary", s.get("catenary", "benchmark")),
+                                                         load_model("pantograph", s.get("pantograph", "benchmark")))
+        # the models' content is part of the identity: an edited model file never reuses stored results
+        self.simulator_version = f"{type(self).simulator_version}/{model_digest(self.catenary, self.pantograph)}"
         self.uplift = s.get("uplift", "model")
         if self.uplift not in UPLIFT_MODES:
             raise err("uplift", f"must be one of {list(UPLIFT_MODES)} (got {self.uplift!r})")

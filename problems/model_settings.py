@@ -4,8 +4,9 @@ A study file poses the problem as data::
 
     [problem]
     name = "model"
-    catenary = "stitched-400"          # a built-in name or a model file ([catenary] table)
-    pantograph = "en50318-2002"        # a built-in name or a model file ([pantograph] table)
+    catenary = "stitched-400"          # a built-in name or a model file ([catenary] table): relative
+    pantograph = "en50318-2002"        # paths from the working directory, else the shipped studies folder
+    overrides = {"pantograph.static_uplift" = 220.0}   # fixed model changes, before the variables
     uplift = "model"                   # "model": as the model says | "target": tuned per scenario
     filter_hz = 25.0
     [problem.variables]                # dotted model paths: [lower, upper] or {bounds, resolution}
@@ -38,7 +39,7 @@ from pcopt.errors import InputError
 from pcopt.model import builtin_catenary, builtin_pantograph
 from pcopt.model.paths import replace_at, split_root, value_at
 
-KNOWN = ("catenary", "pantograph", "uplift", "filter_hz", "analysis_spans", "variables", "scenarios",
+KNOWN = ("catenary", "pantograph", "overrides", "uplift", "filter_hz", "analysis_spans", "variables", "scenarios",
          "objectives", "constraints")
 AGGREGATES = ("mean", "max", "min", "weighted")
 UPLIFT_MODES = ("model", "target")
@@ -65,11 +66,30 @@ def load_model(kind: str, value: Any):
         except InputError as exc:
             raise err(kind, exc.reason) from None
     from pcopt.model import toml_io
+    from pcopt.study import STUDIES_DIR
 
-    model = getattr(toml_io.load(Path(value)), kind)
+    path = Path(value)
+    if not path.is_absolute() and not path.exists() and (STUDIES_DIR / path).is_file():
+        path = STUDIES_DIR / path  # a model shipped with pcopt: "models/stitched_400_irregular.toml"
+    if not path.is_file():
+        raise err(kind, f"no model file {value} (relative paths: from the working directory, else from the "
+                        f"shipped studies folder {STUDIES_DIR})")
+    model = getattr(toml_io.load(path), kind)
     if model is None:
         raise err(kind, f"the model file {value} has no [{kind}] table")
     return model
+
+
+def model_digest(catenary, pantograph) -> str:
+    """sha256 of what the models are (their full description and any irregularity profile's bytes):
+    part of the problem's identity, so that an edited model file never reuses stored results."""
+    import hashlib
+
+    digest = hashlib.sha256(repr((catenary, pantograph)).encode())
+    irregularity = getattr(catenary, "irregularity", None)
+    if irregularity is not None and irregularity.profile_csv:
+        digest.update(Path(irregularity.profile_csv).read_bytes())
+    return digest.hexdigest()[:16]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -104,6 +124,22 @@ class MeasureSpec:
     speeds_kmh: tuple[float, ...] | None  # only the scenarios at these speeds (None: all)
     upper: float | None = None
     lower: float | None = None
+
+
+def apply_overrides(table: Any, catenary, pantograph):
+    """(catenary, pantograph) with the fixed ``overrides`` table ("model.path" = value) applied."""
+    if table is None:
+        return catenary, pantograph
+    if not isinstance(table, dict):
+        raise err("overrides", "must be a table of \"model.path\" = value")
+    models = {"catenary": catenary, "pantograph": pantograph}
+    for path, value in table.items():
+        try:
+            root, _ = split_root(path)
+            models[root] = replace_at(models[root], path, number(value, f"overrides.{path}"))
+        except InputError as exc:
+            raise err(f"overrides.{path}", exc.reason) from None
+    return models["catenary"], models["pantograph"]
 
 
 def parse_variables(table: Any, catenary, pantograph) -> tuple[PathVariable, ...]:

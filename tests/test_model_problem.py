@@ -108,3 +108,30 @@ def test_resimulating_a_stored_evaluation_reproduces_it():
     assert again.pantographs[0].stats.std == pytest.approx(ev.metrics["std_160kmh_p1"], rel=1e-12)
     assert again.pantographs[0].stats.mean == pytest.approx(ev.metrics["mean_160kmh_p1"], rel=1e-12)
     assert ev.metrics["runs_160kmh"] >= 1
+
+
+def test_model_files_shipped_or_local_and_their_content_in_the_key(tmp_path, monkeypatch):
+    from pcopt.keys import problem_id
+
+    shipped = make_problem("model", model_settings(catenary="models/stitched_400_irregular.toml",
+                                                   variables={"catenary.contact_wire.tension": [28.5e3, 31.5e3]},
+                                                   scenarios={"speeds_kmh": [300]}))
+    assert shipped.catenary.irregularity is not None
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "m.toml").write_text("[catenary]\nbase = 'benchmark'\n[catenary.contact_wire]\ntension = 24000.0\n")
+    settings = model_settings(catenary="m.toml")
+    first = problem_id(make_problem("model", settings))
+    assert first == problem_id(make_problem("model", settings))
+    (tmp_path / "m.toml").write_text("[catenary]\nbase = 'benchmark'\n[catenary.contact_wire]\ntension = 25000.0\n")
+    assert problem_id(make_problem("model", settings)) != first  # the file changed: no stored result is reused
+    with pytest.raises(InputError, match="problem.catenary: no model file nothere.toml"):
+        make_problem("model", model_settings(catenary="nothere.toml"))
+
+
+def test_fixed_overrides_apply_before_the_variables():
+    problem = make_problem("model", model_settings(overrides={"pantograph.static_uplift": 101.0,
+                                                              "catenary.messenger_wire.tension": 15e3}))
+    assert problem.pantograph.static_uplift == 101.0 and problem.catenary.messenger_wire.tension == 15e3
+    assert problem.reference_design()[2] == 101.0  # the nominal design reads the overridden model
+    with pytest.raises(InputError, match=r"problem.overrides.pantograph.static_uplif: no such"):
+        make_problem("model", model_settings(overrides={"pantograph.static_uplif": 1.0}))
