@@ -64,6 +64,7 @@ class Status(str, enum.Enum):
 
     OK = "ok"
     FAILED = "failed"
+    SCREENED = "screened"  # refused before any simulation by a cheap check (the wave pre-screen): infeasible
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -7,6 +7,7 @@ never caches, parallelises or stores: the :mod:`pcopt.evaluator` does that. Subc
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import math
 import time
@@ -78,6 +79,9 @@ class Problem(ABC):
     def evaluate(self, x: Sequence[float]) -> Evaluation:
         """Evaluate ``x``; a :class:`PcoptError` (unphysical input, diverged run) becomes a FAILED evaluation."""
         x = tuple(float(v) for v in x)
+        reason = self._screen(np.asarray(x))
+        if reason is not None:
+            return dataclasses.replace(self.failed(x, reason), status=Status.SCREENED)
         if self.has_parts:
             return self.combine(x, [self.evaluate_part(x, i) for i in range(self.n_parts(x))])
         start = time.perf_counter()
@@ -167,7 +171,11 @@ class Problem(ABC):
 
         return simulate(*models)
 
-    # -- hooks: fill _evaluate, or _evaluate_part and _combine -------------------------------
+    # -- hooks: fill _evaluate, or _evaluate_part and _combine; optionally _screen ----------------
+    def _screen(self, x: np.ndarray) -> str | None:
+        """Why ``x`` is refused before any simulation (stored as ``screened``, infeasible), or None."""
+        return None
+
     def _evaluate(self, x: np.ndarray) -> Outcome:
         """Objectives, constraints and metrics of the design ``x`` (in the variables' units)."""
         raise NotImplementedError(f"{type(self).__name__} fills neither _evaluate nor _evaluate_part")

@@ -21,7 +21,9 @@ Settings: ``speeds_kmh`` (required), ``weights`` (default equal, summing to 1; u
 (a subset of the 22 names; the others stay at the benchmark), ``uplift`` = "variable"
 (F_static is a design variable) | "target" (the static uplift is tuned at each speed so that the
 simulated mean force lands on F_target(v), from below, to 0.5 N: :mod:`cp22_uplift`; up to four
-simulations per speed, one as a rule) | a number (N, fixed), and ``height_band_mm``.
+simulations per speed, one as a rule) | a number (N, fixed), ``height_band_mm``, and
+``wave_screen`` (optional: designs whose wave indicators leave a band are stored as screened,
+infeasible, without a simulation; :mod:`pcopt.wave_screen`).
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ from pcopt.evaluation import Constraint, Objective, Outcome
 from pcopt.problem import Problem
 from pcopt.simulator import quasi_static_contact, simulate
 from pcopt.standards import mean_force_window, target_mean_force
+from pcopt.wave_screen import parse_wave_screen
 
 from .cp22_uplift import predicted_uplift, run_on_target
 from .cp22_settings import (BASELINE, HALF_SPAN, KNOWN, UPLIFT_MODES, _err, _number, active_names, build_variables,
@@ -111,6 +114,18 @@ class CatenaryPantograph22(Problem):
             Constraint(name="height_band", unit="mm", description="contact wire outside the height band at rest"))
         self.catenary = builtin_catenary("benchmark")
         self.pantograph = builtin_pantograph("benchmark")
+        self.wave_screen = parse_wave_screen(s.get("wave_screen"))
+
+    def _screen(self, x):
+        """The optional wave pre-screen (:mod:`pcopt.wave_screen`) at every study speed."""
+        if self.wave_screen is None:
+            return None
+        for v in self.speeds_kmh:
+            catenary = self.models(x, v)[0]
+            reason = self.wave_screen.reason(catenary, v / 3.6)
+            if reason is not None:
+                return f"wave pre-screen: {reason}"
+        return None
 
     def _check_against_speeds(self) -> None:
         by_name = {v.name: v for v in self.variables}

@@ -43,7 +43,8 @@ BASELINE = {name: spec[0] for name, spec in VARIABLES.items()}
 HALF_SPAN = 27.5  # m: the spacings L1..L5 are scaled to sum to it
 ENCUMBRANCE = 1.2  # m, of the benchmark catenary: droppers must be shorter
 UPLIFT_MODES = ("variable", "target")
-KNOWN = ("speeds_kmh", "weights", "constraints", "filter_hz", "bounds", "variables", "uplift", "height_band_mm")
+KNOWN = ("speeds_kmh", "weights", "constraints", "filter_hz", "bounds", "variables", "uplift", "height_band_mm",
+         "wave_screen")
 
 
 def _err(field: str, reason: str) -> InputError:

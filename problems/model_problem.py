@@ -29,6 +29,7 @@ from pcopt.model.paths import replace_at, value_at
 from pcopt.problem import Constraint, Objective, Outcome, Problem, Variable
 from pcopt.simulator import quasi_static_contact, simulate
 from pcopt.standards import target_mean_force
+from pcopt.wave_screen import parse_wave_screen
 
 from .cp22_uplift import predicted_uplift, run_on_target
 from .model_settings import (UPLIFT_MODES, apply_overrides, err, known_keys_check, load_model, model_digest, number,
@@ -47,6 +48,7 @@ class ModelProblem(Problem):
                                                          load_model("pantograph", s.get("pantograph", "benchmark")))
         # the models' content is part of the identity: an edited model file never reuses stored results
         self.simulator_version = f"{type(self).simulator_version}/{model_digest(self.catenary, self.pantograph)}"
+        self.wave_screen = parse_wave_screen(s.get("wave_screen"))
         self.uplift = s.get("uplift", "model")
         if self.uplift not in UPLIFT_MODES:
             raise err("uplift", f"must be one of {list(UPLIFT_MODES)} (got {self.uplift!r})")
@@ -146,6 +148,16 @@ class ModelProblem(Problem):
         if spec.aggregate == "weighted":
             return float(np.dot(spec.weights, values))
         return float(np.mean(values))
+
+    def _screen(self, x):
+        """The optional wave pre-screen (:mod:`pcopt.wave_screen`) in every scenario."""
+        if self.wave_screen is None:
+            return None
+        for point in self.scenarios:
+            reason = self.wave_screen.reason(self.scenario_models(x, point)[0], point.speed_kmh / 3.6)
+            if reason is not None:
+                return f"wave pre-screen ({point.tag}): {reason}"
+        return None
 
     # -- parts: one per scenario, run in parallel by the evaluator ---------------------------------
     def n_parts(self, x) -> int:

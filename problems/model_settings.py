@@ -39,7 +39,7 @@ from pcopt.errors import InputError
 from pcopt.model import builtin_catenary, builtin_pantograph
 from pcopt.model.paths import replace_at, split_root, value_at
 
-KNOWN = ("catenary", "pantograph", "overrides", "uplift", "filter_hz", "analysis_spans", "variables", "scenarios",
+KNOWN = ("catenary", "pantograph", "overrides", "wave_screen", "uplift", "filter_hz", "analysis_spans", "variables", "scenarios",
          "objectives", "constraints")
 AGGREGATES = ("mean", "max", "min", "weighted")
 UPLIFT_MODES = ("model", "target")

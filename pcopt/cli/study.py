@@ -149,7 +149,7 @@ def study_json(store, name: str, frame) -> dict:
     pareto = [_entry(record, row) for _, row in front.iterrows()]
     return {"name": record.name, "driver": record.driver, "status": status, "n_evaluations": summary.n_evaluations,
             "n_simulated": summary.n_simulated, "n_cached": summary.n_cached, "n_failed": summary.n_failed,
-            "n_feasible": summary.n_feasible, "reference": reference_json(store, name, frame), "pareto": pareto}
+            "n_screened": summary.n_screened, "n_feasible": summary.n_feasible, "reference": reference_json(store, name, frame), "pareto": pareto}
 
 
 def best_of(record, frame):
@@ -178,7 +178,8 @@ def run_show(args: argparse.Namespace) -> int:
         print(f"{args.store}: no studies")
     for s in studies:
         print(f"{s['name']}: driver {s['driver']}, {s['status']}; {s['n_evaluations']} evaluations "
-              f"({s['n_simulated']} simulated, {s['n_cached']} cached, {s['n_failed']} failed); "
+              f"({s['n_simulated']} simulated, {s['n_cached']} cached, {s['n_failed']} failed"
+              + (f", {s['n_screened']} screened" if s["n_screened"] else "") + "); "
               f"Pareto front: {len(s['pareto'])} designs")
         if best[s["name"]] is not None:
             b = best[s["name"]]

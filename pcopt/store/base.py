@@ -105,10 +105,11 @@ class StudySummary:
     """Counts over the distinct evaluations linked to a study."""
 
     n_evaluations: int
-    n_simulated: int  # simulated for this study
+    n_simulated: int  # simulated for this study (screened designs are not simulated)
     n_cached: int  # found in the store (another study, or an earlier run)
     n_failed: int
     n_feasible: int
+    n_screened: int = 0  # refused by a pre-screen without a simulation (counted apart from n_failed)
 
 
 class Store(ABC):
@@ -219,10 +220,12 @@ class Store(ABC):
     def summary(self, study: str) -> StudySummary:
         self._record(study)
         rows = self.study_evaluations(study)
-        return StudySummary(n_evaluations=len(rows), n_simulated=sum(not r.cached for r in rows),
+        screened = [r.evaluation.status.value == "screened" for r in rows]
+        return StudySummary(n_evaluations=len(rows), n_simulated=sum(not r.cached and not s for r, s in zip(rows, screened)),
                             n_cached=sum(r.cached for r in rows),
                             n_failed=sum(r.evaluation.status.value == "failed" for r in rows),
-                            n_feasible=sum(r.evaluation.feasible for r in rows))
+                            n_feasible=sum(r.evaluation.feasible for r in rows),
+                            n_screened=sum(screened))
 
     def _record(self, study: str) -> StudyRecord:
         record = self.study(study)

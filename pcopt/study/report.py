@@ -44,6 +44,7 @@ def format_report(result: StudyResult) -> str:
     s = result.summary
     lines = [f"study {result.name!r} ({result.status}) in {result.store}",
              f"{s.n_evaluations} evaluations: {s.n_simulated} simulated, {s.n_cached} cached, {s.n_failed} failed, "
+             + (f"{s.n_screened} screened without a simulation, " if s.n_screened else "") +
              f"{s.n_feasible} feasible; this run simulated {result.simulated_now} and took "
              f"{result.run_s:.1f} s (all runs {result.elapsed_s:.1f} s)"]
     if result.best is not None:
