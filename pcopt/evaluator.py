@@ -13,6 +13,10 @@ It is the only caller of :meth:`Problem.evaluate` and the only writer of evaluat
   arrives, so a kill loses only what was running.
 * Any exception raised by a design becomes a FAILED evaluation with its reason (infeasible:
   +inf objectives and constraints); a design never stops a study.
+* A store that cannot be written (disk full, file removed) stops the batch with its one-line
+  :class:`~pcopt.store.StoreError`; what was stored before stays, so a re-run resumes.
+* A read-only store (``open_store(..., create=False)``: plots, notebooks) is only looked up:
+  what is simulated is returned, not stored.
 """
 from __future__ import annotations
 
@@ -112,7 +116,7 @@ class Evaluator:
         for k, x in zip(keys, snapped):
             first.setdefault(k, x)
         found = self.store.get_many(first)
-        if self.study is not None and found:
+        if self.study is not None and found and not self.store.readonly:
             self.store.link(list(found), study=self.study, driver=self.driver, generation=generation, cached=True)
         results: dict[str, Evaluation] = dict(found)
         for k in found:
@@ -121,7 +125,8 @@ class Evaluator:
         link = None if self.study is None else Link(study=self.study, driver=self.driver, generation=generation,
                                                      cached=False)
         for evaluation in self._run(todo):
-            self.store.put(evaluation, problem=self.problem.name, problem_id=self.problem_id, link=link)
+            if not self.store.readonly:
+                self.store.put(evaluation, problem=self.problem.name, problem_id=self.problem_id, link=link)
             results[evaluation.key] = evaluation
             self._notify(evaluation, "simulated")
         if len(keys) > len(first):

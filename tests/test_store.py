@@ -1,6 +1,7 @@
 """Store contract (pcopt.store.base), one suite over every backend; SQLite specifics at the end."""
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -209,11 +210,13 @@ def test_pareto_mask_matches_brute_force():
 
 
 # -- SQLite specifics ---------------------------------------------------------------------------
-def test_sqlite_uses_wal_and_a_schema_version(tmp_path):
+def test_sqlite_uses_wal_while_written_and_a_schema_version(tmp_path):
     path = tmp_path / "s.sqlite"
-    SQLiteStore(path).close()
+    with SQLiteStore(path):
+        assert _journal_mode(path) == "wal"
+    assert _journal_mode(path) == "delete"  # at rest: a read-only reader needs no -wal/-shm files
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.sqlite"]
     db = sqlite3.connect(path)
-    assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     assert db.execute("SELECT version FROM schema_version").fetchone()[0] == 1
     db.execute("UPDATE schema_version SET version = 99")
     db.commit()
@@ -222,8 +225,13 @@ def test_sqlite_uses_wal_and_a_schema_version(tmp_path):
         SQLiteStore(path)
 
 
+def _journal_mode(path) -> str:
+    with contextlib.closing(sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)) as db:
+        return db.execute("PRAGMA journal_mode").fetchone()[0]
+
+
 def test_sqlite_missing_file_without_create(tmp_path):
-    with pytest.raises(StoreError, match="no store"):
+    with pytest.raises(StoreError, match="no store at .*: no such file"):
         open_store(tmp_path / "nope.sqlite", create=False)
 
 

@@ -15,23 +15,28 @@ from __future__ import annotations
 
 import os
 
-from .base import (FINISHED, RUNNING, Checkpoint, Link, Store, StoreError, StudyEvaluation, StudyLockedError,
+from .base import (FINISHED, RUNNING, Checkpoint, DeletedStudy, Link, Store, StoreError, StudyEvaluation, StudyLockedError,
                    StudyRecord, StudySummary)
 from .frames import evaluations_frame, pareto_frame, pareto_mask
 from .memory import MemoryStore
 from .sqlite import SQLiteStore
 
 __all__ = ["open_store", "Store", "SQLiteStore", "MemoryStore", "StudyRecord", "StudyEvaluation", "StudySummary",
-           "Link", "Checkpoint", "StoreError", "StudyLockedError", "RUNNING", "FINISHED", "evaluations_frame",
+           "DeletedStudy", "Link", "Checkpoint", "StoreError", "StudyLockedError", "RUNNING", "FINISHED", "evaluations_frame",
            "pareto_frame", "pareto_mask"]
 
 MEMORY_PREFIX = "memory://"
 
 
-def open_store(location: str | os.PathLike, *, create: bool = True) -> Store:
+def open_store(location: str | os.PathLike, *, create: bool = True, readonly: bool | None = None) -> Store:
     """The store at ``location``: a SQLite file path, or ``memory://NAME`` for an in-memory store
-    shared by every handle of that name in this process. ``create=False``: the file must exist."""
+    shared by every handle of that name in this process.
+
+    ``create=True`` (a study): opened for writing, a missing file created. ``create=False``: the
+    file must be a pcopt store, opened read-only (never modified, byte for byte) unless
+    ``readonly=False`` (``pcopt delete``). Anything else at the path raises StoreError."""
     text = os.fspath(location)
+    readonly = (not create) if readonly is None else readonly
     if text.startswith(MEMORY_PREFIX):
-        return MemoryStore(text[len(MEMORY_PREFIX):] or None)
-    return SQLiteStore(text, create=create)
+        return MemoryStore(text[len(MEMORY_PREFIX):] or None, readonly=readonly)
+    return SQLiteStore(text, create=create, readonly=readonly)

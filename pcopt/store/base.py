@@ -22,7 +22,14 @@ Contract (every backend; ``tests/test_store.py`` checks it on each one)
   process (SIGKILL included), so a dead writer never blocks a resume. Evaluations themselves
   may be put by any writer, and different studies may be written at the same time.
 * **Readers** never block the writer and may read at any time; every link they see refers to
-  a stored evaluation.
+  a stored evaluation. A store opened read-only (``open_store(..., create=False)``) is never
+  modified, byte for byte; its ``writer`` and ``put`` raise :class:`StoreError`.
+* **Deleting a study** (``delete_study``, writer lock held) removes its record, links and
+  checkpoint in one transaction. Its evaluations stay in the store as cache: those shared with
+  other studies must, and the others are results a later study of the same problem reuses.
+* **Failures are one line.** A location that is not a readable store of this schema, and any
+  backend failure while reading or writing (disk full, read-only file), raise
+  :class:`StoreError` naming the location; a failed write changes nothing already stored.
 
 Read API for notebooks: :meth:`Store.evaluations_frame`, :meth:`Store.pareto_frame`,
 :meth:`Store.summary` (pandas DataFrames / plain values; see :mod:`pcopt.store.frames`).
@@ -101,6 +108,16 @@ class Checkpoint:
 
 
 @dataclass(frozen=True, kw_only=True)
+class DeletedStudy:
+    """What :meth:`Store.delete_study` removed (evaluations stay in the store as cache)."""
+
+    name: str
+    n_evaluations: int  # evaluations the study had linked (kept)
+    n_shared: int  # of those, evaluations other studies link too
+    checkpoint: bool  # a checkpoint was removed
+
+
+@dataclass(frozen=True, kw_only=True)
 class StudySummary:
     """Counts over the distinct evaluations linked to a study."""
 
@@ -115,6 +132,7 @@ class Store(ABC):
     """Base of all backends. Public methods check the contract; subclasses fill the ``_hooks``."""
 
     location: str = ""
+    readonly: bool = False  # opened read-only: never modified
 
     def __init__(self) -> None:
         self._held: dict[str, Any] = {}  # study -> backend lock handle
@@ -146,6 +164,7 @@ class Store(ABC):
         Returns False when the key was already stored (the stored one is kept)."""
         if not evaluation.key:
             raise StoreError("an evaluation needs its key before it is stored")
+        self._require_writable()
         if link is not None:
             self._require_writer(link.study)
         return self._put(evaluation, problem, problem_id, link, time.time())
@@ -154,6 +173,13 @@ class Store(ABC):
         """Link already stored evaluations to ``study`` (cache hits), in one transaction."""
         self._require_writer(study)
         self._link(list(keys), Link(study=study, driver=driver, generation=generation, cached=cached), time.time())
+
+    def delete_study(self, name: str) -> DeletedStudy:
+        """Remove study ``name`` (its record, links and checkpoint; the writer lock must be held).
+        Its evaluations are kept as cache."""
+        self._require_writer(name)
+        self._record(name)
+        return self._delete_study(name)
 
     def get(self, key: str) -> Evaluation | None:
         return self.get_many([key]).get(key)
@@ -187,6 +213,7 @@ class Store(ABC):
     @contextlib.contextmanager
     def writer(self, study: str) -> Iterator[None]:
         """Hold the writer lock of ``study`` for the block; raises StudyLockedError if taken."""
+        self._require_writable()
         if study in self._held:
             raise StudyLockedError(f"study {study!r} in {self.location} is already being written by this process")
         self._held[study] = self._acquire(study)
@@ -198,6 +225,10 @@ class Store(ABC):
     def writer_active(self, study: str) -> bool:
         """True while some writer (any process) holds ``study``."""
         return study in self._held or self._probe(study)
+
+    def _require_writable(self) -> None:
+        if self.readonly:
+            raise StoreError(f"{self.location} is open read-only (open_store(..., create=False)); nothing is written")
 
     def _require_writer(self, study: str) -> None:
         if study not in self._held:
@@ -266,6 +297,8 @@ class Store(ABC):
     def _save_checkpoint(self, study: str, round: int, blob: bytes, now: float) -> None: ...
     @abstractmethod
     def _load_checkpoint(self, study: str) -> tuple[int, bytes, float] | None: ...
+    @abstractmethod
+    def _delete_study(self, name: str) -> DeletedStudy: ...
     @abstractmethod
     def _acquire(self, study: str) -> Any: ...
     @abstractmethod

@@ -1,5 +1,6 @@
 """In-memory backend (tests, throw-away runs). Same contract as SQLite within one process:
-values are copied on the way in and out, checkpoints are pickled, a second writer is refused."""
+values are copied on the way in and out, checkpoints are pickled, a second writer is refused,
+a read-only handle writes nothing."""
 from __future__ import annotations
 
 import dataclasses
@@ -8,7 +9,7 @@ import uuid
 from typing import Any
 
 from ..problem import Evaluation
-from .base import Link, Store, StoreError, StudyEvaluation, StudyLockedError, StudyRecord
+from .base import DeletedStudy, Link, Store, StoreError, StudyEvaluation, StudyLockedError, StudyRecord
 
 
 class _Data:
@@ -25,12 +26,14 @@ class _Data:
 
 class MemoryStore(Store):
     """A store living in this process. Objects created with the same ``name`` share one content
-    (like two handles on one file); without a name each object is a new, empty store."""
+    (like two handles on one file); without a name each object is a new, empty store.
+    ``readonly``: this handle only reads."""
 
     _databases: dict[str, _Data] = {}
 
-    def __init__(self, name: str | None = None):
+    def __init__(self, name: str | None = None, *, readonly: bool = False):
         super().__init__()
+        self.readonly = readonly
         self.location = f"memory://{name or uuid.uuid4().hex}"
         data = self._databases.setdefault(name, _Data()) if name else _Data()
         self._studies_by_name = data.studies
@@ -88,6 +91,15 @@ class MemoryStore(Store):
 
     def _load_checkpoint(self, study: str) -> tuple[int, bytes, float] | None:
         return self._checkpoints.get(study)
+
+    def _delete_study(self, name: str) -> DeletedStudy:
+        keys = {key for (study, key) in self._links if study == name}
+        shared = {key for (study, key) in self._links if study != name and key in keys}
+        for key in keys:
+            del self._links[(name, key)]
+        checkpoint = self._checkpoints.pop(name, None) is not None
+        del self._studies_by_name[name]
+        return DeletedStudy(name=name, n_evaluations=len(keys), n_shared=len(shared), checkpoint=checkpoint)
 
     def _acquire(self, study: str) -> Any:
         if study in self._locks:

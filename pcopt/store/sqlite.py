@@ -1,30 +1,39 @@
-"""SQLite backend: one file, WAL journal, a schema version table, one transaction per write.
+"""SQLite backend: one file, WAL journal while written, a schema version table, one transaction per write.
 
-The writer lock of a study is an exclusive ``flock`` on ``<store>.<study>.lock`` (holder pid,
-host and start time written inside for the refusal message). The kernel drops the lock when
-its process dies, SIGKILL included, so a stale lock cannot block a resume. (POSIX only; the
-lock is advisory and, like SQLite itself, is not meant for network file systems.)
+Opening (see :mod:`pcopt.store.files` for the checks made before SQLite sees the file):
+
+* **read-only** (``create=False``): the file must be a pcopt store; it is opened with SQLite's
+  ``mode=ro``, so neither it nor its schema nor its journal mode is ever changed. A store at
+  rest is left in rollback-journal mode by its last writer, so a reader creates no file beside
+  it either; while a writer runs, the reader shares its ``-wal``/``-shm`` files. (A store left in
+  WAL mode by an older pcopt gets empty ``-wal``/``-shm`` files beside it from SQLite on a
+  read; the store file itself stays byte for byte the same.)
+* **writer**: an existing file must be a pcopt store of this or an older schema, or empty;
+  with ``create=True`` a missing file (and its folder) is created. Only then is WAL switched on
+  and the schema written. Any SQLite failure (disk full, read-only file, I/O error) becomes one
+  :class:`StoreError` naming the path; the failed transaction is rolled back, so everything
+  written before stays. A store file removed or replaced while written stops the next write.
+
+The writer lock of a study is an exclusive ``flock`` on ``<store>.<study>.lock``
+(:mod:`pcopt.store.locks`), removed when the writer ends normally.
 """
 from __future__ import annotations
 
 import contextlib
-import fcntl
-import json
+import functools
 import os
 import re
-import socket
 import sqlite3
-import time
 from pathlib import Path
 from typing import Iterator
 
 from ..problem import Evaluation
-from . import codec
-from .base import Link, StoreError, Store, StudyEvaluation, StudyLockedError, StudyRecord
+from . import codec, files, locks
+from .base import DeletedStudy, Link, StoreError, Store, StudyEvaluation, StudyRecord
 
 SCHEMA_VERSION = 1
-LOCK_WAIT_S = 1.0  # s, retry window so that a reader's lock probe never refuses a writer
-
+BUSY_TIMEOUT_S = 60.0  # s, a writer waits this long for another writer's transaction
+PCOPT_TABLES = ("schema_version", "studies", "evaluations", "study_evaluations", "checkpoints")
 SCHEMA = """
 CREATE TABLE schema_version (version INTEGER NOT NULL);
 CREATE TABLE studies (
@@ -50,47 +59,128 @@ _STUDY_COLUMNS = ("name, problem, problem_id, driver, spec_json, spec_text, spec
                   "elapsed_s, created, updated")
 
 
-class SQLiteStore(Store):
-    """A store in one SQLite file at ``path`` (created unless ``create=False``)."""
+def _reported(action: str):
+    """Turn an SQLite failure of the decorated method into one StoreError (see ``_failure``)."""
+    def wrap(method):
+        @functools.wraps(method)
+        def run(self, *args, **kwargs):
+            try:
+                return method(self, *args, **kwargs)
+            except sqlite3.Error as exc:
+                raise self._failure(action, exc) from None
+        return run
+    return wrap
 
-    def __init__(self, path: str | os.PathLike, *, create: bool = True):
+
+class SQLiteStore(Store):
+    """A store in one SQLite file at ``path``. ``create``: a missing file is created;
+    ``readonly`` (default: ``not create``): opened read-only, never modified."""
+
+    def __init__(self, path: str | os.PathLike, *, create: bool = True, readonly: bool | None = None):
         super().__init__()
         self.path = Path(path)
         self.location = str(self.path)
-        if not self.path.exists():
-            if not create:
-                raise StoreError(f"no store at {self.path}")
+        self.readonly = (not create) if readonly is None else bool(readonly)
+        self._file_id: tuple[int, int] | None = None  # (device, inode) of the file a writer opened
+        contents, wal = files.inspect(self.path)
+        if contents is files.Contents.MISSING and not create:
+            raise StoreError(f"no store at {self.path}: no such file")
+        if contents is files.Contents.EMPTY and (self.readonly or not create):
+            raise StoreError(f"{self.path}: is an empty file, not a pcopt store")
+        if contents is files.Contents.SQLITE:
+            self._identify(wal)
+        if self.readonly:
+            self._db = self._connect(f"{self.path.resolve().as_uri()}?mode=ro")
+            return
+        files.check_writable(self.path, contents)
+        try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.execute("PRAGMA foreign_keys=ON")
-        self._init_schema()
+        except OSError as exc:
+            raise StoreError(f"{self.path}: cannot create its folder ({exc.strerror})") from None
+        self._db = self._connect(str(self.path))
+        self._file_id = _file_id(self.path)
+        try:
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=NORMAL")
+            self._db.execute("PRAGMA foreign_keys=ON")
+            self._init_schema()
+        except sqlite3.Error as exc:
+            self._db.close()
+            raise self._failure("open for writing", exc) from None
+        except BaseException:
+            self._db.close()
+            raise
+
+    def _connect(self, target: str) -> sqlite3.Connection:
+        try:
+            return sqlite3.connect(target, timeout=BUSY_TIMEOUT_S, isolation_level=None,
+                                   uri=target.startswith("file:"))
+        except sqlite3.Error as exc:
+            raise self._failure("open", exc) from None
+
+    def _identify(self, wal: bool) -> None:
+        """Refuse an SQLite database that is not a pcopt store of a schema this pcopt reads.
+        Read through ``immutable`` when no ``-wal`` file exists, so that nothing is created."""
+        quiet = wal and not files.wal_path(self.path).exists()
+        uri = f"{self.path.resolve().as_uri()}?{'immutable=1' if quiet else 'mode=ro'}"
+        try:
+            db = sqlite3.connect(uri, uri=True, timeout=BUSY_TIMEOUT_S)
+        except sqlite3.Error as exc:
+            raise self._failure("open", exc) from None
+        try:
+            tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if "schema_version" not in tables:
+                others = ", ".join(sorted(tables)[:5]) or "none"
+                raise StoreError(f"{self.path}: an SQLite database but not a pcopt store (its tables: {others})")
+            missing = [t for t in PCOPT_TABLES if t not in tables]
+            if missing:
+                raise StoreError(f"{self.path}: a damaged pcopt store (missing tables: {', '.join(missing)})")
+            (version,) = db.execute("SELECT version FROM schema_version").fetchone() or (None,)
+        except sqlite3.Error as exc:
+            raise self._failure("read", exc) from None
+        finally:
+            db.close()
+        if not isinstance(version, int) or version > SCHEMA_VERSION:
+            raise StoreError(f"{self.path} has schema version {version}; this pcopt reads up to {SCHEMA_VERSION} "
+                             "(upgrade pcopt)")
 
     def _init_schema(self) -> None:
         with self._transaction() as db:
-            exists = db.execute("SELECT 1 FROM sqlite_master WHERE name = 'schema_version'").fetchone()
-            if not exists:
+            tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if not tables:  # a new (or empty) file: checked again inside the transaction against a racing creator
                 for statement in filter(str.strip, SCHEMA.split(";")):
                     db.execute(statement)
                 db.execute("INSERT INTO schema_version VALUES (?)", (SCHEMA_VERSION,))
                 return
-            (version,) = db.execute("SELECT version FROM schema_version").fetchone()
-        if version > SCHEMA_VERSION:
-            raise StoreError(f"{self.path} has schema version {version}; this pcopt reads up to {SCHEMA_VERSION} "
-                             "(upgrade pcopt)")
+            if "schema_version" not in tables:
+                raise StoreError(f"{self.path}: an SQLite database but not a pcopt store")
+
+    def _failure(self, action: str, exc: sqlite3.Error) -> StoreError:
+        """One line for an SQLite failure while ``action`` ("open", "read", "write")."""
+        if action == "write":
+            return StoreError(f"cannot write to the store {self.path} ({exc}); everything stored before is kept: "
+                              "fix the cause (disk space, permissions) and re-run the same command to resume")
+        if action.startswith("open"):
+            return StoreError(f"{self.path}: cannot {action} the store ({exc})")
+        return StoreError(f"{self.path}: not a readable pcopt store ({exc})")
 
     @contextlib.contextmanager
     def _transaction(self) -> Iterator[sqlite3.Connection]:
+        if self._file_id is not None and _file_id(self.path) != self._file_id:
+            raise StoreError(f"the store file {self.path} was removed or replaced while it was written; stopped "
+                             "(what was written since is lost): restore it, or re-run to start again")
         self._db.execute("BEGIN IMMEDIATE")
         try:
             yield self._db
+            self._db.execute("COMMIT")
         except BaseException:
-            self._db.execute("ROLLBACK")
+            if self._db.in_transaction:  # SQLite itself rolls back on some errors (disk full)
+                with contextlib.suppress(sqlite3.Error):
+                    self._db.execute("ROLLBACK")
             raise
-        self._db.execute("COMMIT")
 
     # -- studies ---------------------------------------------------------------------------
+    @_reported("write")
     def _insert_study(self, record: StudyRecord) -> None:
         with self._transaction() as db:
             db.execute(f"INSERT INTO studies ({_STUDY_COLUMNS}) VALUES ({', '.join('?' * 12)})",
@@ -98,6 +188,7 @@ class SQLiteStore(Store):
                         record.spec_text, record.spec_hash, codec.study_meta(record), record.status,
                         record.elapsed_s, record.created, record.updated))
 
+    @_reported("read")
     def _studies_where(self, where: str, args: tuple) -> list[StudyRecord]:
         rows = self._db.execute(f"SELECT {_STUDY_COLUMNS} FROM studies {where} ORDER BY created, name", args)
         names = [c.strip() for c in _STUDY_COLUMNS.split(",")]
@@ -110,12 +201,14 @@ class SQLiteStore(Store):
     def _studies(self) -> list[StudyRecord]:
         return self._studies_where("", ())
 
+    @_reported("write")
     def _set_status(self, name: str, status: str, elapsed_s: float, now: float) -> None:
         with self._transaction() as db:
             db.execute("UPDATE studies SET status = ?, elapsed_s = ?, updated = ? WHERE name = ?",
                        (status, elapsed_s, now, name))
 
     # -- evaluations -----------------------------------------------------------------------
+    @_reported("write")
     def _put(self, evaluation: Evaluation, problem: str, problem_id: str, link: Link | None, now: float) -> bool:
         cols = codec.evaluation_columns(evaluation)
         try:
@@ -140,6 +233,7 @@ class SQLiteStore(Store):
                        "VALUES (?, ?, ?, ?, ?, ?)",
                        [(link.study, k, link.driver, link.generation, int(link.cached), now) for k in keys])
 
+    @_reported("write")
     def _link(self, keys: list[str], link: Link, now: float) -> None:
         if keys:
             try:
@@ -148,6 +242,7 @@ class SQLiteStore(Store):
             except sqlite3.IntegrityError as exc:
                 raise StoreError(f"cannot link evaluations that are not stored ({exc})") from None
 
+    @_reported("read")
     def _get_many(self, keys: list[str]) -> dict[str, Evaluation]:
         found: dict[str, Evaluation] = {}
         for start in range(0, len(keys), 500):
@@ -158,6 +253,7 @@ class SQLiteStore(Store):
                 found[row[0]] = codec.evaluation_from_columns(*row)
         return found
 
+    @_reported("read")
     def _study_evaluations(self, name: str) -> list[StudyEvaluation]:
         cols = ", ".join(f"e.{c.strip()}" for c in _EVAL_COLUMNS.split(","))
         rows = self._db.execute(f"SELECT {cols}, l.generation, l.driver, l.cached, l.seq FROM study_evaluations l "
@@ -165,19 +261,34 @@ class SQLiteStore(Store):
         return [StudyEvaluation(evaluation=codec.evaluation_from_columns(*row[:8]), generation=row[8],
                                 driver=row[9], cached=bool(row[10]), seq=row[11]) for row in rows]
 
+    @_reported("read")
     def _problem_evaluations(self, problem_id: str) -> list[Evaluation]:
         rows = self._db.execute(f"SELECT {_EVAL_COLUMNS} FROM evaluations WHERE problem_id = ? "
                                 "ORDER BY created, rowid", (problem_id,))
         return [codec.evaluation_from_columns(*row) for row in rows]
 
     # -- checkpoints -----------------------------------------------------------------------
+    @_reported("write")
     def _save_checkpoint(self, study: str, round: int, blob: bytes, now: float) -> None:
         with self._transaction() as db:
             db.execute("INSERT OR REPLACE INTO checkpoints (study, round, state, created) VALUES (?, ?, ?, ?)",
                        (study, round, blob, now))
 
+    @_reported("read")
     def _load_checkpoint(self, study: str) -> tuple[int, bytes, float] | None:
         return self._db.execute("SELECT round, state, created FROM checkpoints WHERE study = ?", (study,)).fetchone()
+
+    # -- deleting a study ------------------------------------------------------------------
+    @_reported("write")
+    def _delete_study(self, name: str) -> DeletedStudy:
+        with self._transaction() as db:
+            (linked,) = db.execute("SELECT COUNT(*) FROM study_evaluations WHERE study = ?", (name,)).fetchone()
+            (shared,) = db.execute("SELECT COUNT(DISTINCT key) FROM study_evaluations WHERE study != ? AND key IN "
+                                   "(SELECT key FROM study_evaluations WHERE study = ?)", (name, name)).fetchone()
+            checkpoint = db.execute("DELETE FROM checkpoints WHERE study = ?", (name,)).rowcount == 1
+            db.execute("DELETE FROM study_evaluations WHERE study = ?", (name,))
+            db.execute("DELETE FROM studies WHERE name = ?", (name,))
+        return DeletedStudy(name=name, n_evaluations=linked, n_shared=shared, checkpoint=checkpoint)
 
     # -- writer lock -----------------------------------------------------------------------
     def lock_path(self, study: str) -> Path:
@@ -185,54 +296,25 @@ class SQLiteStore(Store):
         return self.path.with_name(f"{self.path.name}.{safe}.lock")
 
     def _acquire(self, study: str) -> int:
-        path = self.lock_path(study)
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-        deadline = time.monotonic() + LOCK_WAIT_S
-        while True:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
-            except BlockingIOError:
-                if time.monotonic() < deadline:
-                    time.sleep(0.05)
-                    continue
-                holder = _read_holder(path)
-                os.close(fd)
-                raise StudyLockedError(
-                    f"study {study!r} in {self.path} is being written by another process ({holder}); "
-                    "a second writer is refused: wait for it to finish or stop it, then re-run to resume") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                                 "since": time.strftime("%Y-%m-%d %H:%M:%S")}).encode())
-        return fd
+        return locks.acquire(self.lock_path(study), what=f"study {study!r} in {self.path}")
 
     def _release(self, study: str, handle: int) -> None:
-        os.ftruncate(handle, 0)
-        fcntl.flock(handle, fcntl.LOCK_UN)
-        os.close(handle)
+        locks.release(self.lock_path(study), handle)
 
     def _probe(self, study: str) -> bool:
-        try:
-            fd = os.open(self.lock_path(study), os.O_RDONLY)
-        except FileNotFoundError:
-            return False
-        try:
-            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        except BlockingIOError:
-            return True
-        finally:
-            os.close(fd)  # closing drops a shared lock taken above
-        return False
+        return locks.held_elsewhere(self.lock_path(study))
 
     def _close(self) -> None:
+        if not self.readonly:  # leave the store at rest in rollback-journal mode: a reader then creates no file
+            with contextlib.suppress(sqlite3.Error):  # others have it open (readers, writers): they keep WAL on
+                self._db.execute("PRAGMA busy_timeout = 0")
+                self._db.execute("PRAGMA journal_mode = DELETE")
         self._db.close()
 
 
-def _read_holder(path: Path) -> str:
+def _file_id(path: Path) -> tuple[int, int] | None:
     try:
-        info = json.loads(path.read_text() or "{}")
-    except (OSError, ValueError):
-        info = {}
-    if not info:
-        return "holder unknown"
-    return f"pid {info.get('pid')} on {info.get('host')}, since {info.get('since')}"
+        info = os.stat(path)
+    except OSError:
+        return None
+    return info.st_dev, info.st_ino
