@@ -209,6 +209,56 @@ def test_pareto_mask_matches_brute_force():
     assert sorted(map(tuple, F[mask])) == sorted(nd)
 
 
+def test_a_read_only_handle_writes_nothing(store, location):
+    with store.writer("s1"):
+        store.create_study(record())
+    reader = open_store(location, create=False)
+    with pytest.raises(StoreError, match="read-only"):
+        reader.put(ev("k"), problem="zdt1", problem_id="p1")
+    with pytest.raises(StoreError, match="read-only"):
+        with reader.writer("s1"):
+            pass
+    assert reader.get("k") is None and [s.name for s in reader.studies()] == ["s1"]
+    reader.close()
+
+
+def test_deleting_a_study_keeps_evaluations_and_other_studies(store):
+    link = dict(problem="zdt1", problem_id="p1")
+    with store.writer("s1"), store.writer("s2"):
+        store.create_study(record("s1"))
+        store.create_study(record("s2"))
+        store.put(ev("a"), **link, link=Link(study="s1", driver="nsga2", generation=0, cached=False))
+        store.put(ev("b"), **link, link=Link(study="s1", driver="nsga2", generation=0, cached=False))
+        store.link(["a"], study="s2", driver="nsga2", generation=0)  # shared with s2
+        store.save_checkpoint("s1", 0, {"x": 1})
+        deleted = store.delete_study("s1")
+    assert (deleted.n_evaluations, deleted.n_shared, deleted.checkpoint) == (2, 1, True)
+    assert store.study("s1") is None and [s.name for s in store.studies()] == ["s2"]
+    assert store.load_checkpoint("s1") is None and store.study_evaluations("s1") == []
+    assert [r.evaluation.key for r in store.study_evaluations("s2")] == ["a"]
+    assert set(store.get_many(["a", "b"])) == {"a", "b"}  # kept as cache
+    with store.writer("s1"):  # the name can be used again
+        store.create_study(record("s1"))
+        store.link(["b"], study="s1", driver="nsga2", generation=0)
+        assert [r.evaluation.key for r in store.study_evaluations("s1")] == ["b"]
+
+
+def test_deleting_needs_the_writer_lock_and_an_existing_study(store, location):
+    with store.writer("s1"):
+        store.create_study(record())
+    with pytest.raises(StoreError, match="writer lock"):
+        store.delete_study("s1")
+    other = open_store(location)
+    with store.writer("s1"):
+        with pytest.raises(StudyLockedError):
+            with other.writer("s1"):
+                pass
+    with store.writer("nope"):
+        with pytest.raises(StoreError, match="no study 'nope'"):
+            store.delete_study("nope")
+    other.close()
+
+
 # -- SQLite specifics ---------------------------------------------------------------------------
 def test_sqlite_uses_wal_while_written_and_a_schema_version(tmp_path):
     path = tmp_path / "s.sqlite"
@@ -273,3 +323,52 @@ def test_memory_stores_without_a_name_are_separate():
     a, b = MemoryStore(), MemoryStore()
     a.put(ev("k"), problem="zdt1", problem_id="p1")
     assert b.get("k") is None and a.get("k") is not None
+
+
+def test_sqlite_lock_file_removed_when_the_writer_ends(tmp_path):
+    with SQLiteStore(tmp_path / "s.sqlite") as store:
+        lock = store.lock_path("s1")
+        with store.writer("s1"):
+            assert lock.exists() and store.writer_active("s1")
+        assert not lock.exists() and not store.writer_active("s1")
+        with store.writer("s1"):  # and it can be taken again
+            assert lock.exists()
+    assert not lock.exists()
+
+
+MUTUAL_EXCLUSION = textwrap.dedent("""
+    import os, sys, time
+    from pcopt.store import SQLiteStore, StudyLockedError
+    store, log = SQLiteStore(sys.argv[1]), sys.argv[2]
+    done = 0
+    while done < 60:
+        try:
+            with store.writer("s1"):
+                with open(log, "a") as fh:
+                    fh.write(f"in {os.getpid()}\\n")
+                time.sleep(0.001)
+                with open(log, "a") as fh:
+                    fh.write(f"out {os.getpid()}\\n")
+            done += 1
+        except StudyLockedError:
+            pass
+""")
+
+
+def test_sqlite_lock_files_removed_at_release_still_exclude_racing_writers(tmp_path):
+    """Three processes take and release one study's lock 60 times each (the lock file is removed
+    at every release): never two inside at once."""
+    import pcopt
+
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(pcopt.__file__))))
+    log = tmp_path / "log"
+    SQLiteStore(tmp_path / "s.sqlite").close()
+    children = [subprocess.Popen([sys.executable, "-c", MUTUAL_EXCLUSION, str(tmp_path / "s.sqlite"), str(log)],
+                                 env=env, cwd=tmp_path) for _ in range(3)]
+    for child in children:
+        assert child.wait(timeout=120) == 0
+    events = [line.split() for line in log.read_text().splitlines()]
+    assert len(events) == 3 * 60 * 2
+    for entered, left in zip(events[::2], events[1::2]):  # strictly alternating in/out of one process
+        assert entered[0] == "in" and left == ["out", entered[1]]
+    assert not (tmp_path / "s.sqlite.s1.lock").exists()

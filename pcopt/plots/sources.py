@@ -41,13 +41,10 @@ class StudyData:
 
 
 def open_existing(path: str | os.PathLike):
-    """The existing store at ``path`` (an error naming the path if there is none)."""
+    """The existing store at ``path``, read-only (a StoreError naming the path if it is not one)."""
     from ..store import open_store
 
-    text = os.fspath(path)
-    if not text.startswith("memory://") and not os.path.isfile(text):
-        raise InputError(field="STORE", reason=f"{text!r}: no such store file")
-    return open_store(text, create=False)
+    return open_store(os.fspath(path), create=False)
 
 
 def study_names(store) -> list[str]:
