@@ -1,8 +1,10 @@
 """Store files that are not a readable pcopt store (issue 9 §1): readers never modify a file,
-byte for byte; anything that is not a store of this schema gets one line naming the path."""
+byte for byte; anything that is not a store of this schema gets one line naming the path.
+And ``pcopt delete`` (issue 9 §3): removes a study, keeps evaluations, refuses a held study."""
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import os
 import sqlite3
@@ -11,10 +13,9 @@ from pathlib import Path
 import pytest
 
 from pcopt.cli import main
-from pcopt.problem import Evaluation
+from pcopt.problem import Evaluation, Variable
 from pcopt.store import Link, SQLiteStore, StoreError, StudyRecord, open_store
 from pcopt.store import files as store_files
-from pcopt.problem import Variable
 
 STUDY = """
 [study]
@@ -203,7 +204,7 @@ def test_a_read_only_store_file_is_refused_to_a_writer(tmp_path, monkeypatch):
     path = make_store(tmp_path / "store.sqlite", n=3)
     real_access = os.access
     monkeypatch.setattr(os, "access", lambda p, mode: False if Path(p) == path else real_access(p, mode))
-    with pytest.raises(StoreError, match=f"{path}: the store file is read-only"):
+    with pytest.raises(StoreError, match=f"{path}: the store file is read-only \\(no write permission\\)"):
         open_store(path)
     with open_store(path, create=False) as store:  # a reader still reads it
         assert store.summary("s").n_evaluations == 3
@@ -266,3 +267,39 @@ def test_permissions_for_real(tmp_path, capsys):
     path.chmod(0o000)
     assert main(["show", str(path)]) == 2 and "cannot read" in capsys.readouterr().err
     path.chmod(0o644)
+
+
+# -- pcopt delete -------------------------------------------------------------------------------------
+def test_delete_removes_the_study_and_keeps_its_evaluations(tmp_path, capsys):
+    path = make_store(tmp_path / "store.sqlite", n=20)
+    with SQLiteStore(path) as store:
+        with store.writer("t"):
+            store.create_study(dataclasses.replace(store.study("s"), name="t"))
+            store.link(["k0", "k1", "k2"], study="t", driver="nsga2", generation=0)
+    assert main(["delete", str(path), "--study", "s"]) == 0
+    out = capsys.readouterr().out
+    assert out == (f"deleted study 's' from {path}: its record, 20 links and its checkpoint; its 20 evaluations "
+                   "stay in the store as cache (3 of them also used by other studies)\n")
+    with open_store(path, create=False) as store:
+        assert [s.name for s in store.studies()] == ["t"] and store.load_checkpoint("s") is None
+        assert len(store.get_many([f"k{i}" for i in range(20)])) == 20
+        assert [r.evaluation.key for r in store.study_evaluations("t")] == ["k0", "k1", "k2"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["store.sqlite"]  # no lock file left
+
+
+def test_delete_is_refused_while_a_writer_holds_the_study(tmp_path, capsys):
+    path = make_store(tmp_path / "store.sqlite", n=3)
+    with SQLiteStore(path) as writer, writer.writer("s"):  # another open file: refused like another process
+        writer.put(Evaluation(key="k9", x=(0.0, 0.0), objectives=(1.0, 1.0), constraints=(-1.0,)),
+                   problem="bnh", problem_id="p", link=Link(study="s", driver="nsga2", generation=1, cached=False))
+        assert main(["delete", str(path), "--study", "s"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"study 's' in {path} is being written by another process (pid" in err
+    with open_store(path, create=False) as store:
+        assert store.summary("s").n_evaluations == 4
+
+
+def test_delete_of_a_missing_study_names_the_studies(tmp_path, capsys):
+    path = make_store(tmp_path / "store.sqlite", n=3)
+    assert main(["delete", str(path), "--study", "nope"]) == 2
+    assert "--study: no study 'nope'; studies: ['s']" in capsys.readouterr().err

@@ -65,7 +65,7 @@ def check_writable(path: Path, contents: Contents) -> None:
     its journal files cannot be created). Root passes these checks: SQLite then reports it."""
     folder = path.parent
     if contents is not Contents.MISSING and not os.access(path, os.W_OK):
-        raise StoreError(f"{path}: the store file is read-only; a study needs to write it")
+        raise StoreError(f"{path}: the store file is read-only (no write permission)")
     if folder.exists() and not os.access(folder, os.W_OK | os.X_OK):
-        raise StoreError(f"{path}: its folder {folder} is read-only; a study writes the store, its journal "
-                         "and lock files there")
+        raise StoreError(f"{path}: its folder {folder} is read-only; the store, its journal and lock files are "
+                         "written there")
