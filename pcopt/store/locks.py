@@ -44,9 +44,12 @@ def acquire(path: Path, *, what: str) -> int:
         if _same_file(fd, path):
             break
         os.close(fd)  # locked a file its holder had just removed: lock the one now at the path
-    os.ftruncate(fd, 0)
-    os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                             "since": time.strftime("%Y-%m-%d %H:%M:%S")}).encode())
+    try:  # who holds it, for a refused writer's message (optional: a full disk must not stop the lock)
+        os.ftruncate(fd, 0)
+        os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                                 "since": time.strftime("%Y-%m-%d %H:%M:%S")}).encode())
+    except OSError:
+        pass
     return fd
 
 
