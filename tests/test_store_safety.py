@@ -142,6 +142,19 @@ def test_readers_leave_a_real_store_byte_for_byte_and_create_nothing(tmp_path, c
     assert snapshot(path.parent) == before
 
 
+def test_an_evaluator_on_a_read_only_store_returns_results_without_storing_them(tmp_path):
+    """What a plot re-simulates through a read-only store (the benchmark of an old study) is not written."""
+    from pcopt.evaluator import Evaluator
+    from pcopt.problem import make_problem
+
+    path = make_store(tmp_path / "store.sqlite", n=3)
+    before = snapshot(tmp_path)
+    with open_store(path, create=False) as store:
+        evaluation = Evaluator(make_problem("bnh"), store, study="s").evaluate((1.0, 1.0))
+        assert evaluation.feasible and store.get(evaluation.key) is None
+    assert snapshot(tmp_path) == before
+
+
 def test_readers_leave_an_empty_file_and_another_programs_database_as_they_were(tmp_path, capsys):
     folder = tmp_path / "data"
     folder.mkdir()
@@ -251,7 +264,7 @@ def test_sqlite_refusing_to_write_is_one_line(tmp_path, monkeypatch):
             self.db.close()
 
     monkeypatch.setattr(sqlite3, "connect", lambda *a, **k: ReadOnlyConnection(real_connect(*a, **k)))
-    with pytest.raises(StoreError, match=f"{path}: cannot open for writing the store "
+    with pytest.raises(StoreError, match=f"{path}: cannot open the store for writing "
                                          r"\(attempt to write a readonly database\)"):
         open_store(path)
     assert path.read_bytes() == data

@@ -41,10 +41,13 @@ class StudyData:
 
 
 def open_existing(path: str | os.PathLike):
-    """The existing store at ``path``, read-only (a StoreError naming the path if it is not one)."""
+    """The existing store at ``path``, read-only (an error naming the path if it is not one)."""
     from ..store import open_store
 
-    return open_store(os.fspath(path), create=False)
+    text = os.fspath(path)
+    if not text.startswith("memory://") and not os.path.lexists(text):
+        raise InputError(field="STORE", reason=f"{text!r}: no such store file")
+    return open_store(text, create=False)
 
 
 def study_names(store) -> list[str]:

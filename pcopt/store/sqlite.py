@@ -106,7 +106,7 @@ class SQLiteStore(Store):
             self._init_schema()
         except sqlite3.Error as exc:
             self._db.close()
-            raise self._failure("open for writing", exc) from None
+            raise self._failure("open-write", exc) from None
         except BaseException:
             self._db.close()
             raise
@@ -156,12 +156,14 @@ class SQLiteStore(Store):
                 raise StoreError(f"{self.path}: an SQLite database but not a pcopt store")
 
     def _failure(self, action: str, exc: sqlite3.Error) -> StoreError:
-        """One line for an SQLite failure while ``action`` ("open", "read", "write")."""
+        """One line for an SQLite failure while ``action`` ("open", "open-write", "read", "write")."""
         if action == "write":
             return StoreError(f"cannot write to the store {self.path} ({exc}); everything stored before is kept: "
                               "fix the cause (disk space, permissions) and re-run the same command to resume")
-        if action.startswith("open"):
-            return StoreError(f"{self.path}: cannot {action} the store ({exc})")
+        if action == "open":
+            return StoreError(f"{self.path}: cannot open the store ({exc})")
+        if action == "open-write":
+            return StoreError(f"{self.path}: cannot open the store for writing ({exc})")
         return StoreError(f"{self.path}: not a readable pcopt store ({exc})")
 
     @contextlib.contextmanager
