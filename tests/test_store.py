@@ -372,3 +372,29 @@ def test_sqlite_lock_files_removed_at_release_still_exclude_racing_writers(tmp_p
     for entered, left in zip(events[::2], events[1::2]):  # strictly alternating in/out of one process
         assert entered[0] == "in" and left == ["out", entered[1]]
     assert not (tmp_path / "s.sqlite.s1.lock").exists()
+
+
+def test_sqlite_lock_taken_on_a_file_just_removed_is_retried_on_the_new_file(tmp_path, monkeypatch):
+    """The race the removal of lock files opens, forced: B opens the lock file, A releases (removing
+    it) before B's flock, C locks a new file at the path. B must not think it holds the lock."""
+    import fcntl
+
+    from pcopt.store import locks
+
+    path = tmp_path / "s.lock"
+    a = locks.acquire(path, what="s")
+    real_flock, holders = fcntl.flock, []
+
+    def flock(fd, operation):
+        if operation & fcntl.LOCK_EX and not holders:
+            holders.append(None)
+            locks.release(path, a)  # A ends between B's open and B's flock ...
+            holders.append(locks.acquire(path, what="s"))  # ... and C takes the new file at the path
+        return real_flock(fd, operation)
+
+    monkeypatch.setattr(fcntl, "flock", flock)
+    with pytest.raises(StudyLockedError, match="being written by another process"):
+        locks.acquire(path, what="s")  # B: its flock on the removed file succeeds, the inode check refuses it
+    monkeypatch.undo()
+    locks.release(path, holders[1])
+    assert not path.exists()
