@@ -20,7 +20,6 @@ It is the only caller of :meth:`Problem.evaluate` and the only writer of evaluat
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import hashlib
 import json
@@ -149,34 +148,56 @@ class Evaluator:
             for k, x in todo:
                 yield evaluate_safely(self.problem, x, k)
             return
-        from joblib import Parallel, delayed
-
         done = 0
         try:
-            with self._parallel_config():
-                # the same n_jobs every batch, so that loky keeps (and never respawns) its warm workers
-                n_jobs = -1 if self.backend == "dask" and self.jobs <= 1 else self.jobs
-                parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1,
-                                    pre_dispatch="n_jobs" if self.backend == "loky" else "2*n_jobs")
-                for evaluation in parallel(delayed(evaluate_safely)(self.problem, x, k) for k, x in todo):
-                    done += 1
-                    yield evaluation
+            for evaluation in (self._on_dask(todo) if self.backend == "dask" else self._on_loky(todo)):
+                done += 1
+                yield evaluation
         except (KeyboardInterrupt, GeneratorExit, PcoptError):
             raise
         except Exception as exc:  # a worker died, the cluster went away, the problem does not pickle...
             raise PcoptError(f"evaluation workers failed ({type(exc).__name__}: {exc}); {done} of {len(todo)} "
                              "evaluations of this batch were stored, the rest were lost in flight: re-run to resume")
 
-    @contextlib.contextmanager
-    def _parallel_config(self):
-        from joblib import parallel_config
+    def _on_loky(self, todo: list[tuple[str, tuple[float, ...]]]) -> Iterator[Evaluation]:
+        from joblib import Parallel, delayed, parallel_config
 
-        if self.backend == "loky":
-            with parallel_config(backend="loky"):
-                yield
-            return
-        with parallel_config(backend="dask", client=self._dask_client()):
-            yield
+        with parallel_config(backend="loky"):
+            # the same n_jobs every batch, so that loky keeps (and never respawns) its warm workers
+            parallel = Parallel(n_jobs=self.jobs, return_as="generator_unordered", batch_size=1, pre_dispatch="n_jobs")
+            yield from parallel(delayed(evaluate_safely)(self.problem, x, k) for k, x in todo)
+
+    def _on_dask(self, todo: list[tuple[str, tuple[float, ...]]]) -> Iterator[Evaluation]:
+        """Results in completion order, at most ``jobs`` tasks at once (``jobs <= 1``: two per worker
+        thread). Straight on the dask client, not through joblib: joblib's unordered dask results
+        wait forever for a task dask gave up on (a worker killed too often), and a result is released
+        once received, so that dask never recomputes it when the worker holding it dies."""
+        from distributed import as_completed
+
+        client = self._dask_client()
+        limit = self.jobs if self.jobs > 1 else max(2, 2 * sum(client.nthreads().values()))
+        waiting = iter(todo)
+        submitted = []
+
+        def submit_next():
+            item = next(waiting, None)
+            if item is None:
+                return None
+            submitted.append(client.submit(evaluate_safely, self.problem, item[1], item[0], pure=False))
+            return submitted[-1]
+
+        first = [f for f in (submit_next() for _ in range(limit)) if f is not None]
+        running = as_completed(first, loop=client.loop)
+        try:
+            for future in running:
+                evaluation = future.result()  # a task dask gave up on raises here (KilledWorker)
+                future.release()
+                following = submit_next()
+                if following is not None:
+                    running.add(following)
+                yield evaluation
+        finally:
+            client.cancel([f for f in submitted if not f.done()])  # what was still queued or running
 
     def _dask_client(self):
         if self._client is None:

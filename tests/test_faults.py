@@ -269,11 +269,17 @@ def test_chaos_on_the_real_160kmh_quick_study(helpers, tmp_path):
 
 
 # -- dask: a worker killed mid-study ----------------------------------------------------------------
-def test_a_dask_worker_killed_mid_study_loses_nothing_completed(helpers, tmp_path):
-    """A real LocalCluster of two worker processes; one is SIGKILLed while the study runs. Dask
-    resubmits its task (the study goes on) or the study stops with one line; either way a re-run
-    ends with the uninterrupted result, and nothing stored before the kill was simulated again."""
+@pytest.mark.parametrize("allowed_failures", [3, 0], ids=["dask-resubmits", "dask-gives-up"])
+def test_a_dask_worker_killed_mid_study_loses_nothing_completed(helpers, tmp_path, allowed_failures):
+    """A real LocalCluster of two worker processes; one is SIGKILLed in the middle of a simulation.
+    Dask resubmits its task and the study goes on (default), or, allowed no failure, gives up and
+    the study stops with one line and resumes; either way it ends with the uninterrupted result,
+    nothing stored before the kill is changed, and the resume simulates nothing stored."""
     distributed = pytest.importorskip("distributed")
+    import dask
+
+    stack = contextlib.ExitStack()
+    stack.enter_context(dask.config.set({"distributed.scheduler.allowed-failures": allowed_failures}))
     path = study_file(tmp_path, "dask.sqlite", sleep_s=0.2, jobs=2)
     reference = run_cli(["study", str(study_file(tmp_path, "ref.sqlite", sleep_s=0.2, jobs=2)), "--quiet"],
                         tmp_path / "ref.log", tmp_path)
@@ -297,6 +303,7 @@ def test_a_dask_worker_killed_mid_study_loses_nothing_completed(helpers, tmp_pat
         before = all_evaluations(tmp_path / "dask.sqlite")
         os.kill(running[0], signal.SIGKILL)  # a worker in the middle of a simulation
         out, err = proc.communicate(timeout=120)
+        assert (proc.returncode == 0) == (allowed_failures > 0), err
         if proc.returncode != 0:  # stopped: one line, then the re-run resumes
             assert proc.returncode == 2 and err.count("\n") == 1 and "Traceback" not in err, err
             assert "re-run" in err
@@ -315,5 +322,6 @@ def test_a_dask_worker_killed_mid_study_loses_nothing_completed(helpers, tmp_pat
     again = {x for event, _, x in helpers.read_log(log)[len(events):] if event == "start"} & set(before.values())
     print(f"dask worker killed: the study {'went on' if proc.returncode == 0 else 'stopped: ' + stopped.strip()}; "
           f"{len(again)} of the {len(before)} designs stored before the kill were simulated again")
+    stack.close()
     assert reference.wait(timeout=120) == 0
     same_result(tmp_path / "dask.sqlite", tmp_path / "ref.sqlite")
