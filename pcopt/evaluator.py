@@ -14,10 +14,13 @@ It is the only caller of :meth:`Problem.evaluate` and the only writer of evaluat
   each (design, part) run as its own task, so one design's scenarios run side by side; a
   design is combined (failed with the reason of a failed part) and stored once its last part
   is back. A kill loses the parts in flight and the finished parts of unfinished designs.
+* A store that cannot be written (disk full, file removed) stops the batch with its one-line
+  :class:`~pcopt.store.StoreError`; what was stored before stays, so a re-run resumes.
+* A read-only store (``open_store(..., create=False)``: plots, notebooks) is only looked up:
+  what is simulated is returned, not stored.
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import time
 import traceback
@@ -96,7 +99,7 @@ class Evaluator:
         for k, x in zip(keys, snapped):
             first.setdefault(k, x)
         found = self.store.get_many(first)
-        if self.study is not None and found:
+        if self.study is not None and found and not self.store.readonly:
             self.store.link(list(found), study=self.study, driver=self.driver, generation=generation, cached=True)
         results: dict[str, Evaluation] = dict(found)
         for k in found:
@@ -105,7 +108,8 @@ class Evaluator:
         link = None if self.study is None else Link(study=self.study, driver=self.driver, generation=generation,
                                                      cached=False)
         for evaluation in self._run(todo):
-            self.store.put(evaluation, problem=self.problem.name, problem_id=self.problem_id, link=link)
+            if not self.store.readonly:
+                self.store.put(evaluation, problem=self.problem.name, problem_id=self.problem_id, link=link)
             results[evaluation.key] = evaluation
             self._notify(evaluation, "simulated")
         if len(keys) > len(first):
@@ -146,18 +150,11 @@ class Evaluator:
             for task in tasks:
                 yield function(*task)
             return
-        from joblib import Parallel, delayed
-
         done = 0
         try:
-            with self._parallel_config():
-                # the same n_jobs every batch, so that loky keeps (and never respawns) its warm workers
-                n_jobs = -1 if self.backend == "dask" and self.jobs <= 1 else self.jobs
-                parallel = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1,
-                                    pre_dispatch="n_jobs" if self.backend == "loky" else "2*n_jobs")
-                for result in parallel(delayed(function)(*task) for task in tasks):
-                    done += 1
-                    yield result
+            for result in (self._on_dask(function, tasks) if self.backend == "dask" else self._on_loky(function, tasks)):
+                done += 1
+                yield result
         except (KeyboardInterrupt, GeneratorExit, PcoptError):
             raise
         except Exception as exc:  # a worker died, the cluster went away, the problem does not pickle...
@@ -165,16 +162,45 @@ class Evaluator:
                              "tasks of this batch were done (every design whose parts were all done is stored), the rest "
                              "were lost in flight: re-run to resume")
 
-    @contextlib.contextmanager
-    def _parallel_config(self):
-        from joblib import parallel_config
+    def _on_loky(self, function, tasks: list[tuple]) -> Iterator:
+        from joblib import Parallel, delayed, parallel_config
 
-        if self.backend == "loky":
-            with parallel_config(backend="loky"):
-                yield
-            return
-        with parallel_config(backend="dask", client=self._dask_client()):
-            yield
+        with parallel_config(backend="loky"):
+            # the same n_jobs every batch, so that loky keeps (and never respawns) its warm workers
+            parallel = Parallel(n_jobs=self.jobs, return_as="generator_unordered", batch_size=1, pre_dispatch="n_jobs")
+            yield from parallel(delayed(function)(*task) for task in tasks)
+
+    def _on_dask(self, function, tasks: list[tuple]) -> Iterator:
+        """Results in completion order, at most ``jobs`` tasks at once (``jobs <= 1``: two per worker
+        thread). Straight on the dask client, not through joblib: joblib's unordered dask results
+        wait forever for a task dask gave up on (a worker killed too often), and a result is released
+        once received, so that dask never recomputes it when the worker holding it dies."""
+        from distributed import as_completed
+
+        client = self._dask_client()
+        limit = self.jobs if self.jobs > 1 else max(2, 2 * sum(client.nthreads().values()))
+        waiting = iter(tasks)
+        submitted = []
+
+        def submit_next():
+            task = next(waiting, None)
+            if task is None:
+                return None
+            submitted.append(client.submit(function, *task, pure=False))
+            return submitted[-1]
+
+        first = [f for f in (submit_next() for _ in range(limit)) if f is not None]
+        running = as_completed(first, loop=client.loop)
+        try:
+            for future in running:
+                result = future.result()  # a task dask gave up on raises here (KilledWorker)
+                future.release()
+                following = submit_next()
+                if following is not None:
+                    running.add(following)
+                yield result
+        finally:
+            client.cancel([f for f in submitted if not f.done()])  # what was still queued or running
 
     def _dask_client(self):
         if self._client is None:

@@ -15,7 +15,7 @@ from pcopt.cli import main  # noqa: E402
 from pcopt.model.toml_io import load  # noqa: E402
 from pcopt.problem import make_problem  # noqa: E402
 from pcopt.store import open_store  # noqa: E402
-from pcopt.study.model_export import design_models  # noqa: E402
+from pcopt.study.model_export import design_model_text  # noqa: E402
 
 
 @pytest.mark.parametrize("design", ["knee", "key"])
@@ -54,11 +54,16 @@ def test_best_needs_one_minimised_objective_and_speed_must_be_a_study_speed(real
 
 
 def test_target_mode_writes_the_tuned_uplift_not_the_first_guess():
+    from pcopt.evaluation import Evaluation
+    from pcopt.model.toml_io import loads
+
     problem = make_problem("catenary_pantograph22", {"speeds_kmh": [80, 160], "weights": [0.5, 0.5], "uplift": "target"})
     x = problem.reference_design()
     first_guess = problem.models(x, 160.0)[1].static_uplift
-    _, pantograph, scenario = design_models(problem, x, 160.0, {"static_uplift_160kmh": 97.25, "static_uplift_80kmh": 70.0})
-    assert first_guess != 97.25 and pantograph.static_uplift == 97.25 and scenario.speed_kmh == pytest.approx(160.0)
+    stored = Evaluation(x=x, objectives=(0.0, 0.0), constraints=(), key="k",
+                        metrics={"static_uplift_160kmh": 97.25, "static_uplift_80kmh": 70.0})
+    model = loads(design_model_text(problem, stored, 160.0))
+    assert first_guess != 97.25 and model.pantograph.static_uplift == 97.25 and model.speed_kmh == pytest.approx(160.0)
 
 
 def test_show_json_gives_the_reference_evaluation_like_a_front_entry(real_store, capsys):

@@ -84,9 +84,10 @@ def test_show_json_shape(finished, capsys):
     assert list(data) == ["studies"] and len(data["studies"]) == 1
     s = data["studies"][0]
     assert list(s) == ["name", "driver", "status", "n_evaluations", "n_simulated", "n_cached", "n_failed",
-                       "n_feasible", "reference", "pareto"]
+                       "n_screened", "n_feasible", "reference", "pareto"]
     assert (s["name"], s["driver"], s["status"], s["n_evaluations"], s["n_simulated"], s["n_cached"], s["n_failed"]) == \
         ("bnh_nsga2", "nsga2", "finished", 30, 30, 0, 0)
+    assert s["n_screened"] == 0
     with open_store(store, create=False) as st:
         assert s["n_feasible"] == int(st.evaluations_frame("bnh_nsga2").feasible.sum()) > 0
     assert s["reference"] is None  # BNH has no reference design

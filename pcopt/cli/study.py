@@ -127,13 +127,15 @@ def _entry(record, row) -> dict:
 def reference_json(store, name: str, frame) -> dict | None:
     """The study's reference (benchmark or nominal) design shaped like a front entry, with its
     status and feasibility; None when the problem has none or it was never evaluated. Reads only."""
-    from ..plots import sources
+    from ..study.stored import reference_evaluation
 
-    study = sources.StudyData(name=name, record=store.study(name), frame=frame)
-    row = sources.reference_row(study, store, evaluate=False)
-    if row is None:
+    record = store.study(name)
+    ev = reference_evaluation(store, record)  # the stored one only: no problem given, nothing evaluated
+    if ev is None:
         return None
-    return {**_entry(study.record, row), "status": str(row["status"]), "feasible": bool(row["feasible"])}
+    return {"key": ev.key, "x": {v.name: float(xi) for v, xi in zip(record.variables, ev.x)},
+            "objectives": {o: _finite(float(f)) for o, f in zip(record.objectives, ev.objectives)},
+            "status": ev.status.value, "feasible": ev.feasible}
 
 
 def study_json(store, name: str, frame) -> dict:
@@ -199,8 +201,8 @@ def run_export(args: argparse.Namespace) -> int:
             raise InputError(field="--study", source=args.store,
                              reason=f"no study {args.study!r}; studies: {[s.name for s in store.studies()]}")
         frame = store.evaluations_frame(args.study)
-    if args.model is not None:
-        return _export_model(args, record, frame)
+        if args.model is not None:
+            return _export_model(args, store, record, frame)
     table = export_table(record, frame)
     if args.csv == "-":
         table.to_csv(sys.stdout, index=False)
@@ -246,32 +248,30 @@ def _writable(path: str, option: str) -> None:
         raise InputError(field=option, reason=f"cannot write {path!r}: folder {str(target.parent)!r} does not exist")
 
 
-def _export_model(args: argparse.Namespace, record, frame) -> int:
+def _export_model(args: argparse.Namespace, store, record, frame) -> int:
     from ..plots import sources
-    from ..study.model_export import design_model_text, require_models
+    from ..study.model_export import design_model_text
+    from ..study.stored import StoredStudy
 
     if not str(args.model).endswith(".toml"):
         raise InputError(field="--model", reason=f"{args.model!r} must end in .toml")
     _writable(args.model, "--model")
-    study = sources.StudyData(name=args.study, record=record, frame=frame)
-    problem = sources.make_study_problem(study)
-    require_models(problem)
+    study = StoredStudy(name=args.study, record=record, frame=frame)
+    problem = study.problem()
     if args.design == "best":
         found = best_of(record, frame)
         if found is None:
             raise InputError(field="--design", reason=f"study {args.study!r} has no best design (it minimised "
-                                                      f"{list(study.driven_objectives)} or has no feasible design): "
+                                                      f"{list(study.minimised)} or has no feasible design): "
                                                       "use knee or a key")
         key, rule = found.key, f"best {found.objective} {found.value:.4g}"
     else:
         choice = sources.choose_design(study, args.design or sources.KNEE)
         key, rule = choice.key, choice.rule
     speed = args.speed if args.speed is not None else sources.study_speeds(problem)[0]
-    row = sources.design_row(study, key)
-    metrics = {c: float(v) for c, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     header = (f"design {key} of study {args.study!r} ({rule}) in {args.store}, at {speed:g} km/h\n"
               f"pcopt simulate {args.model} runs the evaluation the study stored")
-    text = design_model_text(problem, sources.design_x(study, key), speed, metrics, header=header)
+    text = design_model_text(problem, sources.design_evaluation(store, key), speed, header=header)
     try:
         with open(args.model, "w", encoding="utf-8") as out:
             out.write(text)

@@ -21,11 +21,11 @@ KNEE = "knee"
 
 
 def open_existing(path: str | os.PathLike):
-    """The existing store at ``path`` (an error naming the path if there is none)."""
+    """The existing store at ``path``, read-only (an error naming the path if it is not one)."""
     from ..store import open_store
 
     text = os.fspath(path)
-    if not text.startswith("memory://") and not os.path.isfile(text):
+    if not text.startswith("memory://") and not os.path.lexists(text):
         raise InputError(field="STORE", reason=f"{text!r}: no such store file")
     return open_store(text, create=False)
 
