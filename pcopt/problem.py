@@ -147,7 +147,7 @@ class Problem(ABC):
     def models(self, x: Sequence[float], speed_kmh: float) -> tuple[Catenary, Pantograph, Scenario]:
         """(catenary, pantograph, scenario) of design ``x`` at ``speed_kmh``, as the evaluation
         builds them first. Default: the problem does not simulate (a :class:`PcoptError`)."""
-        raise PcoptError(f"problem {self.name!r} does not simulate at a speed: it has no contact force to plot")
+        raise PcoptError(f"problem {self.name!r} does not simulate at a speed: its designs are no pantograph-catenary runs")
 
     def evaluated_models(self, evaluation: Evaluation, speed_kmh: float) -> tuple[Catenary, Pantograph, Scenario]:
         """The models the evaluation ``evaluation`` (x and stored metrics) simulated last at

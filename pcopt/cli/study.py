@@ -103,7 +103,7 @@ class StudyInterrupted(KeyboardInterrupt):
 def _simulates(spec) -> bool:
     """True if the study's problem runs the simulator (so a cold numba cache means compiling)."""
     try:
-        return callable(getattr(spec.build_problem(), "models", None))
+        return bool(spec.build_problem().speeds_kmh)  # () for a problem that does not simulate
     except PcoptError:  # only decides whether to print a note
         return False
 

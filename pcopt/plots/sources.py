@@ -156,7 +156,7 @@ def objective_unit(study: StoredStudy) -> str:
 def study_speeds(problem: Problem) -> tuple[float, ...]:
     """The speeds (km/h) the problem simulates each design at."""
     if not problem.speeds_kmh:
-        raise PcoptError(f"problem {problem.name!r} does not simulate at a speed: it has no contact force to plot")
+        raise PcoptError(f"problem {problem.name!r} does not simulate at a speed: its designs are no pantograph-catenary runs")
     return tuple(float(v) for v in problem.speeds_kmh)
 
 
