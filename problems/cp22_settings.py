@@ -23,6 +23,8 @@ from typing import Any, Mapping
 from pcopt.errors import InputError
 from pcopt.evaluation import Variable
 
+from .settings_checks import finite_number, setting_error
+
 # name: (benchmark value, default lower, default upper, unit, resolution)
 VARIABLES: dict[str, tuple[float, float, float, str, float]] = {
     "d1": (1.017, 0.94, 1.10, "m", 1e-3), "d2": (0.896, 0.82, 0.98, "m", 1e-3),
@@ -47,14 +49,8 @@ KNOWN = ("speeds_kmh", "weights", "constraints", "filter_hz", "bounds", "variabl
          "wave_screen")
 
 
-def _err(field: str, reason: str) -> InputError:
-    return InputError(field=f"problem.{field}", reason=reason)
-
-
-def _number(value: Any, field: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _err(field, f"must be a finite number (got {value!r})")
-    return float(value)
+_err = setting_error
+_number = finite_number
 
 
 def number_list(value: Any, field: str, *, length: int | None = None) -> tuple[float, ...]:

@@ -39,20 +39,16 @@ from pcopt.errors import InputError
 from pcopt.model import builtin_catenary, builtin_pantograph
 from pcopt.model.paths import replace_at, split_root, value_at
 
+from .settings_checks import finite_number, setting_error
+
 KNOWN = ("catenary", "pantograph", "overrides", "wave_screen", "uplift", "filter_hz", "analysis_spans", "variables", "scenarios",
          "objectives", "constraints")
 AGGREGATES = ("mean", "max", "min", "weighted")
 UPLIFT_MODES = ("model", "target")
 
 
-def err(field: str, reason: str) -> InputError:
-    return InputError(field=f"problem.{field}", reason=reason)
-
-
-def number(value: Any, field: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise err(field, f"must be a finite number (got {value!r})")
-    return float(value)
+err = setting_error
+number = finite_number
 
 
 def load_model(kind: str, value: Any):
