@@ -1,4 +1,4 @@
-"""NSGA-II, PSSA and BO side by side, with equal evaluation budgets, through ``pcopt study``'s path.
+"""NSGA-II, PSSA, BO and the surrogate-assisted NSGA-II side by side, with equal evaluation budgets, through ``pcopt study``'s path.
 
     python benchmarks/drivers.py [--seeds 0 1 2 3 4] [--problems zdt1 bnh rastrigin] [--drivers ...]
     python benchmarks/drivers.py --real [--real-evaluations 300] [--jobs 2]     # + the real problem (long)
@@ -55,7 +55,7 @@ ANALYTIC = {  # name: (problem settings, budget, reference point or None for a s
     "rastrigin": ({"n_var": 6}, 200, None),
 }
 TARGETS = {("zdt1", "bo"): "HV >= 0.81, < 200 ms/eval", ("bnh", "bo"): "HV >= 5260", ("rastrigin", "pssa"): "best <= 17"}
-DRIVERS = ("nsga2", "pssa", "bo")
+DRIVERS = ("nsga2", "pssa", "bo", "surrogate_nsga2")
 REAL_REFERENCE = (5.0, 20.0)  # N: (F_d, sigma) hypervolume reference
 FD_LIMIT = 1.0  # N
 
@@ -68,6 +68,9 @@ def driver_settings(name: str, budget: int, n_obj: int, *, real: bool = False) -
     elif name == "pssa":
         settings = {"n_particles": 20 if real else 15} | ({"weights": [1.0] * n_obj} if n_obj > 1 else {})
         settings["n_temperatures"] = 30 if real else 60
+    elif name == "surrogate_nsga2":  # the first generation, then n_offsprings simulated per generation
+        pop, offspring = (30, 10) if real else (20, 10)
+        settings = {"pop_size": pop, "n_offsprings": offspring, "n_gen": 1 + math.ceil((budget - pop) / offspring)}
     else:
         settings = {"n_iterations": budget} | ({"batch_size": 2} if real else {})
     if real:

@@ -146,6 +146,7 @@ BUILTIN_DRIVERS = {
     "nsga2": "pcopt.solvers.nsga2:NSGA2Driver",
     "pssa": "pcopt.solvers.pssa:PSSADriver",
     "bo": "pcopt.solvers.bayesopt:BayesOptDriver",
+    "surrogate_nsga2": "pcopt.solvers.surrogate_nsga2:SurrogateNSGA2Driver",
 }
 
 

@@ -1,4 +1,4 @@
-"""Every driver (NSGA-II, PSSA, BO): one conformance suite, then each finds a known optimum.
+"""Every driver (NSGA-II, PSSA, BO, surrogate-assisted NSGA-II): one conformance suite, then each finds a known optimum.
 
 The conformance suite runs each driver on the constrained two-objective BNH problem through
 the evaluator (PSSA on the weighted sum f1 + f2, being single-objective) with small settings.
@@ -20,6 +20,7 @@ SMALL = {
     "nsga2": {"pop_size": 6, "n_gen": 4},
     "pssa": {"n_particles": 6, "min_particles": 3, "n_temperatures": 4, "weights": [1.0, 1.0]},
     "bo": {"n_init": 5, "n_iterations": 6, "batch_size": 2, "n_candidates": 100, "n_starts": 2},
+    "surrogate_nsga2": {"pop_size": 6, "n_gen": 4, "n_offsprings": 3, "candidates": 4, "gp_max_iter": 20},
 }
 DRIVERS = sorted(SMALL)
 

@@ -1,0 +1,201 @@
+"""Surrogate-assisted NSGA-II: pymoo's NSGA-II whose offspring are pre-screened by Gaussian
+processes trained on every evaluation the driver has been told; only the most promising share
+is simulated.
+
+* Generation 1 is NSGA-II's: ``pop_size`` random designs (the reference design first with
+  ``include_reference``), all evaluated.
+* Each later generation: pymoo's mating (tournament, SBX, polynomial mutation, the snap repair
+  and duplicate elimination of :mod:`.nsga2`) makes ``candidates x n_offsprings`` offspring;
+  those whose snapped design was already told are dropped; GPs predict the rest and
+  :func:`._screening.choose` picks ``n_offsprings`` of them by their optimistic predictions
+  (mean − ``kappa`` · std: an uncertain design may be good, so it keeps exploring) ranked
+  among the population as NSGA-II's survival ranks them (feasible first, non-dominated front,
+  crowding; infeasible by predicted violation). Only those are asked, told to pymoo, and
+  compete for survival with their true values.
+* Surrogate: one GP per objective and one of the aggregated scaled constraint (see
+  :mod:`._screening`), the BO driver's Matérn-5/2 ARD GP (:mod:`._gp`) on the unit cube.
+  Why a GP and not an MLP ensemble: the data are tens to a few hundred designs (a GP's
+  regime; an MLP of 22 inputs is under-determined there and its ensemble spread is a poor
+  uncertainty), the screening needs a calibrated predictive standard deviation (the
+  optimistic bound), and a GP fit is deterministic for given data (the driver's contract)
+  without seeding several networks. Overhead is bounded: hyperparameters are fitted (on the
+  latest ``fit_points`` designs, ``gp_max_iter`` L-BFGS-B steps) only once the data has grown
+  by ``refit_growth`` since the last fit; in between, the GPs keep them and are only
+  conditioned on all the data (one Cholesky factorisation each).
+* Failed evaluations are told to pymoo with ``FAILED_VALUE`` (dominated, infeasible) and
+  left out of the GPs. :meth:`warm_start` adds the stored successful evaluations of the same
+  problem to the training data.
+* State: the pymoo algorithm (population, random generator), the training data, the last
+  hyperparameters and the data size they were fitted at; a restore continues exactly.
+Budget: ``pop_size + (n_gen - 1) * n_offsprings`` evaluations, capped by ``max_evaluations``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.evaluator import Evaluator as PymooEvaluator
+from pymoo.core.problem import Problem as PymooProblem
+from pymoo.core.termination import NoTermination
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.problems.static import StaticProblem
+from threadpoolctl import threadpool_limits
+
+from pcopt.driver import Driver, Option
+from pcopt.problem import Status
+
+from ._common import UnitCube
+from ._screening import Surrogates, choose
+from .nsga2 import FAILED_VALUE, ReferenceSampling, SnappedDuplicates, SnapRepair
+
+
+class SurrogateNSGA2Driver(Driver):
+    name = "surrogate_nsga2"
+    options = (
+        Option(name="pop_size", type=int, default=40, low=4, high=100_000, doc="population size"),
+        Option(name="n_gen", type=int, default=16, low=1, high=1_000_000, doc="generations, the first included"),
+        Option(name="n_offsprings", type=int, default=0, low=0, high=100_000,
+               doc="offspring simulated per generation; 0: pop_size / 2"),
+        Option(name="candidates", type=int, default=10, low=1, high=1000,
+               doc="offspring generated per offspring simulated (the surrogate screens them)"),
+        Option(name="kappa", type=float, default=1.0, low=0.0, high=100.0,
+               doc="optimism: candidates ranked by mean - kappa * std of the GPs"),
+        Option(name="refit_growth", type=float, default=0.5, low=0.0, high=100.0,
+               doc="refit GP hyperparameters once the data grew by this fraction (0: every generation)"),
+        Option(name="fit_points", type=int, default=120, low=4, high=1_000_000,
+               doc="latest designs the hyperparameters are fitted on (all designs condition the GPs)"),
+        Option(name="gp_max_iter", type=int, default=50, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
+        Option(name="crossover_prob", type=float, default=0.9, low=0.0, high=1.0, doc="SBX crossover probability"),
+        Option(name="crossover_eta", type=float, default=15.0, low=1.0, high=200.0, doc="SBX distribution index"),
+        Option(name="mutation_eta", type=float, default=20.0, low=1.0, high=200.0, doc="polynomial mutation index"),
+        Option(name="include_reference", type=bool, default=False,
+               doc="put the problem's reference (benchmark) design in the initial population"),
+    )
+
+    def _setup(self) -> None:
+        s, problem = self.settings, self.problem
+        self.n_offsprings = s["n_offsprings"] or max(1, s["pop_size"] // 2)
+        self.n_gen = s["n_gen"]
+        self.cube = UnitCube(problem)
+        reference = problem.reference_design() if s["include_reference"] else None
+        sampling = FloatRandomSampling() if reference is None else ReferenceSampling(problem.snap(reference))
+        self.algorithm = NSGA2(pop_size=s["pop_size"], n_offsprings=s["candidates"] * self.n_offsprings,
+                               sampling=sampling, crossover=SBX(prob=s["crossover_prob"], eta=s["crossover_eta"]),
+                               mutation=PM(eta=s["mutation_eta"]), repair=SnapRepair(problem.variables),
+                               eliminate_duplicates=SnappedDuplicates(problem.variables))
+        bounds = PymooProblem(n_var=problem.n_var, n_obj=len(problem.objectives),
+                              n_ieq_constr=len(problem.constraints), xl=problem.lower, xu=problem.upper)
+        self.algorithm.setup(bounds, termination=NoTermination(), seed=self.seed, verbose=False)
+        self.generations_told = 0
+        n_obj, n_con = len(problem.objectives), len(problem.constraints)
+        self.data = {"u": np.empty((0, problem.n_var)), "F": np.empty((0, n_obj)), "G": np.empty((0, n_con))}
+        self.seen: set[tuple[float, ...]] = set()
+        self.thetas: list | None = None
+        self.fitted_at = 0  # data size of the last hyperparameter fit
+        self.surrogates: Surrogates | None = None
+        self._pending = None
+
+    @property
+    def planned_evaluations(self) -> int:
+        return self.settings["pop_size"] + (self.n_gen - 1) * self.n_offsprings
+
+    def _finished(self) -> bool:
+        return self.generations_told >= self.n_gen
+
+    # -- ask / tell ---------------------------------------------------------------------
+    def _ask(self, max_designs: int) -> np.ndarray:
+        if self._finished():
+            return np.empty((0, self.problem.n_var))
+        if self._pending is None:
+            offspring = self.algorithm.ask()
+            if self.generations_told > 0:
+                offspring = self._screen(offspring)
+            self._pending = offspring
+        return self._pending.get("X")
+
+    def _screen(self, offspring):
+        """The ``n_offsprings`` most promising new offspring (all new ones if the GPs lack data)."""
+        X = offspring.get("X")
+        new = [i for i, x in enumerate(X) if tuple(x) not in self.seen]
+        offspring = offspring[new]
+        if len(offspring) <= self.n_offsprings or len(self.data["u"]) < 2:
+            return offspring[:self.n_offsprings]
+        surrogates = self._surrogates()
+        with threadpool_limits(1):
+            F_cand, v_cand = surrogates.optimistic(self.cube.to_u(offspring.get("X")), self.settings["kappa"])
+        pop = self.algorithm.pop
+        F_pop, G_pop = pop.get("F"), pop.get("G") if self.problem.constraints else np.zeros((len(pop), 0))
+        v_pop = surrogates.violation(G_pop) if self.problem.constraints else np.zeros(len(pop))
+        return offspring[choose(F_pop, v_pop, F_cand, v_cand, self.n_offsprings)]
+
+    def _surrogates(self) -> Surrogates:
+        """The GPs of the data told: hyperparameters refitted once the data grew enough."""
+        n = len(self.data["u"])
+        refit = self.thetas is None or n >= (1.0 + self.settings["refit_growth"]) * self.fitted_at
+        if self.surrogates is None or refit or len(self.surrogates.objectives[0].gp.X_train_) != n:
+            with threadpool_limits(1):
+                self.surrogates = Surrogates.fit(self.data["u"], self.data["F"], self.data["G"],
+                                                 thetas=None if refit else self.thetas,
+                                                 fit_points=self.settings["fit_points"],
+                                                 max_iter=self.settings["gp_max_iter"])
+            if refit or len(self.surrogates.thetas) != len(self.thetas or ()):
+                self.fitted_at = n
+            self.thetas = self.surrogates.thetas
+        return self.surrogates
+
+    def _tell(self, designs: np.ndarray, evaluations) -> None:
+        pop = self._pending[:len(evaluations)]
+        if not np.array_equal(pop.get("X"), designs):
+            raise ValueError("told designs are not the ones asked for")
+        F = np.array([_finite(e.objectives) for e in evaluations], dtype=float).reshape(len(pop), -1)
+        out = {"F": F}
+        if self.problem.constraints:
+            out["G"] = np.array([_finite(e.constraints) for e in evaluations], dtype=float).reshape(len(pop), -1)
+        PymooEvaluator().eval(StaticProblem(self.algorithm.problem, **out), pop)
+        self.algorithm.tell(infills=pop)
+        self._learn(designs, evaluations)
+        self._pending = None
+        self.generations_told += 1
+
+    def warm_start(self, evaluations) -> None:
+        """Stored evaluations of the same problem join the training data (before the first ask)."""
+        self._learn(np.array([e.x for e in evaluations], dtype=float).reshape(-1, self.problem.n_var), evaluations)
+
+    def _learn(self, designs: np.ndarray, evaluations) -> None:
+        for x, e in zip(designs, evaluations):
+            self.seen.add(self.problem.snap(x))
+        ok = [i for i, e in enumerate(evaluations) if e.status is Status.OK]
+        if not ok:
+            return
+        n_con = len(self.problem.constraints)
+        self.data = {"u": np.vstack([self.data["u"], self.cube.to_u(designs[ok])]),
+                     "F": np.vstack([self.data["F"], [evaluations[i].objectives for i in ok]]),
+                     "G": np.vstack([self.data["G"], np.reshape([evaluations[i].constraints for i in ok], (len(ok), n_con))])}
+
+    # -- state --------------------------------------------------------------------------
+    def _state(self):
+        if self._pending is not None:
+            raise RuntimeError("the surrogate NSGA-II state is taken between ask and tell")
+        return {"algorithm": self.algorithm, "generations_told": self.generations_told, "data": self.data,
+                "seen": sorted(self.seen), "thetas": self.thetas, "fitted_at": self.fitted_at}
+
+    def _restore(self, state) -> None:
+        self.algorithm = state["algorithm"]
+        self.generations_told = int(state["generations_told"])
+        self.data = {k: np.array(v, dtype=float) for k, v in state["data"].items()}
+        self.seen = {tuple(x) for x in state["seen"]}
+        self.thetas, self.fitted_at = state["thetas"], int(state["fitted_at"])
+        self.surrogates = None
+        self._pending = None
+
+    def population(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current population: designs X (n, n_var) and objectives F (n, n_obj)."""
+        pop = self.algorithm.pop
+        return pop.get("X"), pop.get("F")
+
+
+def _finite(values) -> list[float]:
+    return [v if math.isfinite(v) else FAILED_VALUE for v in values]
