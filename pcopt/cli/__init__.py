@@ -12,7 +12,7 @@ import sys
 
 from ..errors import PcoptError
 
-COMMAND_MODULES = ("simulate", "static", "study", "plot")
+COMMAND_MODULES = ("simulate", "static", "study", "plot", "sensitivity")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,247 @@
+"""Sensitivity of one measure of a study's problem to its variables: one-at-a-time (OAT) curves
+and Sobol indices, every design evaluated through :class:`pcopt.evaluator.Evaluator` into the
+study's store (cached, resumable, parallel) under the study name ``<study>.sensitivity``.
+
+* Measure: an objective, a constraint or a metric name of the problem's evaluations.
+* Base design: the problem's reference (benchmark) design, else the centre of the bounds;
+  variables not analysed stay there.
+* OAT: each analysed variable at ``oat_points`` equally spaced values over its bounds, the
+  others at the base design.
+* Sobol: SALib's Saltelli sampling (scrambled Sobol sequence, ``samples`` base samples N,
+  first-order and total indices only: N (D + 2) designs for D variables) and SALib's Sobol
+  estimators with bootstrap 95 % confidence intervals. They need every sample: when any
+  failed, the indices are not computed and the result says why (the OAT curves remain).
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .errors import InputError
+from .evaluator import Evaluator, problem_id
+from .problem import Evaluation, Problem, Status
+from .store import Store, StudyRecord, open_store
+from .study.spec import StudySpec
+
+SUFFIX = ".sensitivity"  # study name of the sensitivity evaluations: <study>.sensitivity
+
+
+@dataclass(frozen=True, kw_only=True)
+class SobolIndices:
+    """First-order (S1) and total (ST) indices with their 95 % confidence half-widths, per variable."""
+
+    S1: np.ndarray
+    S1_conf: np.ndarray
+    ST: np.ndarray
+    ST_conf: np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class SensitivityResult:
+    measure: str
+    variables: tuple[str, ...]  # analysed, in the problem's order
+    base: tuple[float, ...]  # the whole design the others are fixed at
+    oat_x: np.ndarray  # (D, K) values of each variable along its curve
+    oat_y: np.ndarray  # (D, K) the measure there (NaN where the evaluation failed)
+    sobol: SobolIndices | None
+    sobol_note: str  # why there are no indices (empty when there are)
+    n_designs: int
+    n_simulated: int
+    n_cached: int
+    n_failed: int
+
+    @property
+    def oat_range(self) -> np.ndarray:
+        """max - min of the measure along each variable's curve (over the successful points)."""
+        with np.errstate(all="ignore"):
+            return np.array([np.nanmax(y) - np.nanmin(y) if np.isfinite(y).any() else math.nan for y in self.oat_y])
+
+    def ranking(self) -> list[str]:
+        """Variables by total Sobol index (else by OAT range), largest first."""
+        key = self.sobol.ST if self.sobol is not None else np.nan_to_num(self.oat_range, nan=-1.0)
+        return [self.variables[i] for i in np.argsort(-key, kind="stable")]
+
+
+def measure_names(problem: Problem, evaluation: Evaluation | None) -> list[str]:
+    names = [o.name for o in problem.objectives] + [c.name for c in problem.constraints]
+    return names + ([] if evaluation is None else sorted(evaluation.metrics))
+
+
+def measure_value(problem: Problem, evaluation: Evaluation, measure: str) -> float:
+    """The measure of one evaluation; NaN when it failed."""
+    if evaluation.status is not Status.OK:
+        return math.nan
+    objectives = [o.name for o in problem.objectives]
+    constraints = [c.name for c in problem.constraints]
+    if measure in objectives:
+        return evaluation.objectives[objectives.index(measure)]
+    if measure in constraints:
+        return evaluation.constraints[constraints.index(measure)]
+    return float(evaluation.metrics.get(measure, math.nan))
+
+
+def _nearest(name: str, known: Sequence[str]) -> str:
+    close = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
+    return f"nearest: {close}" if close else f"known: {list(known)}"
+
+
+def select_variables(problem: Problem, names: Sequence[str] | None) -> list[int]:
+    known = [v.name for v in problem.variables]
+    if not names:
+        return list(range(len(known)))
+    for name in names:
+        if name not in known:
+            raise InputError(field="--variables", reason=f"unknown variable {name!r}; {_nearest(name, known)}")
+    if len(set(names)) != len(names):
+        raise InputError(field="--variables", reason="a variable is named twice")
+    return sorted(known.index(n) for n in names)
+
+
+def base_design(problem: Problem) -> tuple[float, ...]:
+    reference = problem.reference_design()
+    return problem.snap(reference if reference is not None else 0.5 * (problem.lower + problem.upper))
+
+
+def oat_designs(problem: Problem, base: Sequence[float], chosen: Sequence[int], points: int) -> np.ndarray:
+    """(D, K, n_var): each chosen variable swept over its bounds, the others at ``base``."""
+    designs = np.tile(np.asarray(base, dtype=float), (len(chosen), points, 1))
+    for row, i in enumerate(chosen):
+        designs[row, :, i] = np.linspace(problem.lower[i], problem.upper[i], points)
+    return designs
+
+
+def sensitivity_record(spec: StudySpec, problem: Problem, name: str) -> StudyRecord:
+    return StudyRecord(name=name, problem=problem.name, problem_id=problem_id(problem), driver="sensitivity",
+                       spec=spec.data(), spec_text=spec.text, spec_hash=spec.result_hash(), variables=problem.variables,
+                       objectives=tuple(o.name for o in problem.objectives),
+                       constraints=tuple(c.name for c in problem.constraints), reference_x=problem.reference_design())
+
+
+def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_points: int = 9,
+                    variables: Sequence[str] | None = None, jobs: int | None = None, seed: int = 0,
+                    store: Store | None = None) -> SensitivityResult:
+    """OAT curves and Sobol indices of ``measure`` over ``variables`` (default: all) of the
+    study's problem; ``samples``: Saltelli base samples N (0: OAT only)."""
+    from SALib.analyze import sobol as sobol_analyze
+    from SALib.sample import sobol as sobol_sample
+
+    if samples < 0 or oat_points < 2 and oat_points != 0:
+        raise InputError(field="--samples" if samples < 0 else "--oat-points",
+                         reason="--samples must be >= 0 and --oat-points 0 or >= 2")
+    problem = spec.build_problem()
+    chosen = select_variables(problem, variables)
+    base = base_design(problem)
+    name = spec.study.name + SUFFIX
+    own_store = store is None
+    store = store if store is not None else open_store(spec.study.store)
+    counts = {"simulated": 0, "cached": 0, "duplicate": 0}
+    try:
+        with store.writer(name):
+            existing = store.study(name)
+            if existing is None:
+                store.create_study(sensitivity_record(spec, problem, name))
+            elif existing.problem_id != problem_id(problem):
+                raise InputError(field="study.name", source=spec.source,
+                                 reason=f"{name!r} in {store.location} holds another problem's sensitivity runs; "
+                                        "rename the study or use another store")
+            evaluator = Evaluator(problem, store, study=name, driver="sensitivity",
+                                  jobs=jobs or spec.run.jobs, backend=spec.run.backend, scheduler=spec.run.scheduler,
+                                  on_result=lambda e, source: counts.__setitem__(source, counts[source] + 1))
+            with evaluator:
+                first = evaluator.evaluate(base, generation=0)
+                known = measure_names(problem, first)
+                if measure not in known:
+                    reason = "is not an objective, constraint or metric" + (
+                        f" of {problem.name!r}; {_nearest(measure, known)}" if first.status is Status.OK else
+                        f" of {problem.name!r} ({_nearest(measure, known)}; the base design failed: {first.error})")
+                    raise InputError(field="--measure", reason=f"{measure!r} {reason}")
+                grid = oat_designs(problem, base, chosen, oat_points)
+                flat = grid.reshape(-1, problem.n_var)
+                oat = evaluator.evaluate_batch(flat, generation=1) if len(flat) else []
+                oat_y = np.array([measure_value(problem, e, measure) for e in oat]).reshape(grid.shape[:2])
+                evaluated = np.array([e.x for e in oat], dtype=float).reshape(grid.shape)  # snapped
+                sobol, note, sobol_evals = None, "no Sobol samples asked (--samples 0)", []
+                if samples:
+                    salib = {"num_vars": len(chosen), "names": [problem.variables[i].name for i in chosen],
+                             "bounds": [[problem.lower[i], problem.upper[i]] for i in chosen]}
+                    u = sobol_sample.sample(salib, samples, calc_second_order=False, seed=seed)
+                    designs = np.tile(np.asarray(base, dtype=float), (len(u), 1))
+                    designs[:, chosen] = u
+                    sobol_evals = evaluator.evaluate_batch(designs, generation=2)
+                    y = np.array([measure_value(problem, e, measure) for e in sobol_evals])
+                    failed = int(np.sum(~np.isfinite(y)))
+                    if failed:
+                        note = f"{failed} of {len(y)} Sobol samples failed or lack {measure!r}: no indices"
+                    else:
+                        found = sobol_analyze.analyze(salib, y, calc_second_order=False, conf_level=0.95, seed=seed)
+                        sobol = SobolIndices(**{k: np.asarray(found[k], dtype=float)
+                                                for k in ("S1", "S1_conf", "ST", "ST_conf")})
+                        note = ""
+            everything = [first, *oat, *sobol_evals]
+    finally:
+        if own_store:
+            store.close()
+    return SensitivityResult(
+        measure=measure, variables=tuple(problem.variables[i].name for i in chosen), base=base,
+        oat_x=np.array([evaluated[row, :, i] for row, i in enumerate(chosen)]).reshape(len(chosen), oat_points),
+        oat_y=oat_y, sobol=sobol, sobol_note=note, n_designs=len(everything), n_simulated=counts["simulated"],
+        n_cached=counts["cached"], n_failed=sum(e.status is not Status.OK for e in everything))
+
+
+def sensitivity_frame(result: SensitivityResult):
+    """One row per variable: Sobol indices (empty without them), OAT range, then the OAT curve
+    as columns ``x_1 .. x_K`` and ``y_1 .. y_K`` (y empty where the evaluation failed)."""
+    import pandas as pd
+
+    rows = []
+    for i, name in enumerate(result.variables):
+        row = {"variable": name, "measure": result.measure}
+        for key in ("S1", "S1_conf", "ST", "ST_conf"):
+            row[key] = float(getattr(result.sobol, key)[i]) if result.sobol is not None else None
+        row["oat_range"] = float(result.oat_range[i])
+        row |= {f"x_{k + 1}": float(v) for k, v in enumerate(result.oat_x[i])}
+        row |= {f"y_{k + 1}": float(v) if math.isfinite(v) else None for k, v in enumerate(result.oat_y[i])}
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def plot_sensitivity(result: SensitivityResult, path: str | Path | None = None):
+    """Bar chart of S1 and ST (95 % intervals) beside the OAT curves (variables normalised to
+    their bounds); saved to ``path`` when given. Returns the figure."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10.0, 4.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    bars, curves = fig.subplots(1, 2)
+    at = np.arange(len(result.variables))
+    if result.sobol is not None:
+        s = result.sobol
+        bars.bar(at - 0.2, s.S1, 0.4, yerr=s.S1_conf, capsize=2, label="first order S1", color="#1f77b4")
+        bars.bar(at + 0.2, s.ST, 0.4, yerr=s.ST_conf, capsize=2, label="total ST", color="#d62728")
+        bars.set_ylabel("Sobol index")
+        bars.legend()
+    else:
+        bars.bar(at, result.oat_range, 0.6, color="#7f7f7f")
+        bars.set_ylabel(f"OAT range of {result.measure}")
+        bars.set_title(result.sobol_note, fontsize=8)
+    bars.set_xticks(at, result.variables, rotation=45, ha="right")
+    for i, name in enumerate(result.variables):
+        x = result.oat_x[i]
+        if len(x):
+            curves.plot((x - x[0]) / (x[-1] - x[0]), result.oat_y[i], marker=".", label=name)
+    curves.set_xlabel("variable, normalised to its bounds")
+    curves.set_ylabel(result.measure)
+    curves.legend(fontsize=7, ncol=2)
+    if path is not None:
+        path = Path(path)
+        if path.suffix.lower() not in (".png", ".pdf", ".svg"):
+            raise InputError(field="-o", reason=f"{str(path)!r}: the file name must end in .png, .pdf or .svg")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=150)
+    return fig
