@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -25,7 +26,7 @@ import numpy as np
 from .errors import InputError
 from .evaluator import Evaluator, problem_id
 from .problem import Evaluation, Problem, Status
-from .store import Store, StudyRecord, open_store
+from .store import FINISHED, Store, StudyRecord, open_store
 from .study.spec import StudySpec
 
 SUFFIX = ".sensitivity"  # study name of the sensitivity evaluations: <study>.sensitivity
@@ -142,9 +143,10 @@ def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_poi
     counts = {"simulated": 0, "cached": 0, "duplicate": 0}
     try:
         with store.writer(name):
+            started = time.time()
             existing = store.study(name)
             if existing is None:
-                store.create_study(sensitivity_record(spec, problem, name))
+                existing = store.create_study(sensitivity_record(spec, problem, name))
             elif existing.problem_id != problem_id(problem):
                 raise InputError(field="study.name", source=spec.source,
                                  reason=f"{name!r} in {store.location} holds another problem's sensitivity runs; "
@@ -183,6 +185,7 @@ def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_poi
                                                 for k in ("S1", "S1_conf", "ST", "ST_conf")})
                         note = ""
             everything = [first, *oat, *sobol_evals]
+            store.set_status(name, FINISHED, elapsed_s=existing.elapsed_s + time.time() - started)
     finally:
         if own_store:
             store.close()
