@@ -125,9 +125,11 @@ def sensitivity_record(spec: StudySpec, problem: Problem, name: str) -> StudyRec
 
 def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_points: int = 9,
                     variables: Sequence[str] | None = None, jobs: int | None = None, seed: int = 0,
-                    store: Store | None = None) -> SensitivityResult:
+                    store: Store | None = None, progress: bool = False) -> SensitivityResult:
     """OAT curves and Sobol indices of ``measure`` over ``variables`` (default: all) of the
-    study's problem; ``samples``: Saltelli base samples N (0: OAT only)."""
+    study's problem; ``samples``: Saltelli base samples N (0: OAT only); ``progress``: a bar on stderr."""
+    from .study.progress import StudyProgress
+
     from SALib.analyze import sobol as sobol_analyze
     from SALib.sample import sobol as sobol_sample
 
@@ -141,6 +143,8 @@ def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_poi
     own_store = store is None
     store = store if store is not None else open_store(spec.study.store)
     counts = {"simulated": 0, "cached": 0, "duplicate": 0}
+    total = 1 + len(chosen) * oat_points + samples * (len(chosen) + 2)
+    objectives = tuple(o.name for o in problem.objectives)
     try:
         with store.writer(name):
             started = time.time()
@@ -151,10 +155,15 @@ def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_poi
                 raise InputError(field="study.name", source=spec.source,
                                  reason=f"{name!r} in {store.location} holds another problem's sensitivity runs; "
                                         "rename the study or use another store")
-            evaluator = Evaluator(problem, store, study=name, driver="sensitivity",
-                                  jobs=jobs or spec.run.jobs, backend=spec.run.backend, scheduler=spec.run.scheduler,
-                                  on_result=lambda e, source: counts.__setitem__(source, counts[source] + 1))
-            with evaluator:
+            bar = StudyProgress(name=name, total=total, initial=0, objectives=objectives, enabled=progress)
+
+            def on_result(evaluation: Evaluation, source: str) -> None:
+                counts[source] += 1
+                bar.update(evaluation, source)
+
+            evaluator = Evaluator(problem, store, study=name, driver="sensitivity", jobs=jobs or spec.run.jobs,
+                                  backend=spec.run.backend, scheduler=spec.run.scheduler, on_result=on_result)
+            with bar, evaluator:
                 first = evaluator.evaluate(base, generation=0)
                 known = measure_names(problem, first)
                 if measure not in known:

@@ -29,6 +29,7 @@ def add_parsers(subparsers) -> None:
     p.add_argument("--csv", metavar="FILE", help="write one row per variable: indices, OAT range and curve")
     p.add_argument("-o", "--output", metavar="FILE.png", help="bar chart of the indices beside the OAT curves")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run_sensitivity_command)
 
 
@@ -59,7 +60,7 @@ def run_sensitivity_command(args: argparse.Namespace) -> int:
     spec = load_study(resolve_study_file(args.file), overrides)
     names = [n.strip() for n in args.variables.split(",") if n.strip()] if args.variables else None
     result = run_sensitivity(spec, measure=args.measure, samples=args.samples, oat_points=args.oat_points,
-                             variables=names, jobs=args.jobs, seed=args.seed)
+                             variables=names, jobs=args.jobs, seed=args.seed, progress=not args.quiet)
     frame = sensitivity_frame(result)
     if csv_path is not None:
         frame.to_csv(csv_path, index=False)
