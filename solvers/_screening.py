@@ -45,6 +45,7 @@ class Surrogates:
     objectives: tuple[_gp.FittedGP, ...]
     constraint: _gp.FittedGP | None
     scales: np.ndarray
+    n_data: int  # designs the GPs are conditioned on
 
     @classmethod
     def fit(cls, u: np.ndarray, F: np.ndarray, G: np.ndarray, *, thetas: list | None,
@@ -62,7 +63,7 @@ class Surrogates:
         models = [_gp.fit(u, y, theta=theta) for y, theta in zip(targets, thetas)]
         n_obj = F.shape[1]
         return cls(objectives=tuple(models[:n_obj]), constraint=models[n_obj] if c is not None else None,
-                   scales=scales)
+                   scales=scales, n_data=len(u))
 
     @property
     def thetas(self) -> list[list[float]]:

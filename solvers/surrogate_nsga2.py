@@ -135,7 +135,7 @@ class SurrogateNSGA2Driver(Driver):
         """The GPs of the data told: hyperparameters refitted once the data grew enough."""
         n = len(self.data["u"])
         refit = self.thetas is None or n >= (1.0 + self.settings["refit_growth"]) * self.fitted_at
-        if self.surrogates is None or refit or len(self.surrogates.objectives[0].gp.X_train_) != n:
+        if self.surrogates is None or refit or self.surrogates.n_data != n:
             with threadpool_limits(1):
                 self.surrogates = Surrogates.fit(self.data["u"], self.data["F"], self.data["G"],
                                                  thetas=None if refit else self.thetas,
