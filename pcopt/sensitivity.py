@@ -117,10 +117,12 @@ def oat_designs(problem: Problem, base: Sequence[float], chosen: Sequence[int], 
 
 
 def sensitivity_record(spec: StudySpec, problem: Problem, name: str) -> StudyRecord:
+    reference = problem.reference_design()
     return StudyRecord(name=name, problem=problem.name, problem_id=problem_id(problem), driver="sensitivity",
                        spec=spec.data(), spec_text=spec.text, spec_hash=spec.result_hash(), variables=problem.variables,
                        objectives=tuple(o.name for o in problem.objectives),
-                       constraints=tuple(c.name for c in problem.constraints), reference_x=problem.reference_design())
+                       constraints=tuple(c.name for c in problem.constraints),
+                       reference_x=None if reference is None else problem.snap(reference))
 
 
 def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_points: int = 9,
