@@ -59,7 +59,7 @@ class SurrogateNSGA2Driver(Driver):
         Option(name="n_gen", type=int, default=16, low=1, high=1_000_000, doc="generations, the first included"),
         Option(name="n_offsprings", type=int, default=0, low=0, high=100_000,
                doc="offspring simulated per generation; 0: pop_size / 2"),
-        Option(name="candidates", type=int, default=10, low=1, high=1000,
+        Option(name="candidates", type=int, default=50, low=1, high=1000,
                doc="offspring generated per offspring simulated (the surrogate screens them)"),
         Option(name="kappa", type=float, default=1.0, low=0.0, high=100.0,
                doc="optimism: candidates ranked by mean - kappa * std of the GPs"),

@@ -38,7 +38,7 @@ def hypervolume(problem, name, seed, budget, reference, settings):
 @pytest.mark.parametrize("problem_name, settings, reference", [("bnh", {}, (140.0, 50.0)),
                                                                ("zdt1", {"n_var": 6}, (1.1, 1.1))])
 def test_screening_beats_plain_nsga2_at_equal_budget(problem_name, settings, reference):
-    """100 evaluations, the benchmark settings (population 20; 10 of 100 screened offspring
+    """100 evaluations, the benchmark settings (population 20; 10 of 500 screened offspring
     simulated per generation): a larger hypervolume than NSGA-II for each of seeds 0-2."""
     problem = make_problem(problem_name, settings)
     for seed in (0, 1, 2):
