@@ -73,6 +73,8 @@ class PantographResult:
     stats: ContactForceStats
     stage_travel: np.ndarray | None = None  # m, (n_samples, n_stages) stage on the one below, from the working position
     stop_force: np.ndarray | None = None  # N, (n_samples, n_stages) bump-stop force on each stage (+ up)
+    force_per_wire: np.ndarray | None = None  # N, (n_samples, n_contact_wires) raw force on each contact wire
+    # (None: a line with one contact wire, where it is force_raw)
 
 
 @dataclass(frozen=True, kw_only=True)

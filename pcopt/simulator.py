@@ -124,14 +124,19 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     pad = influence_pad(L, mesh)
     x0 = x_start + scenario.pantograph_spacing * np.arange(scenario.n_pantographs)[::-1]
     pan = pantograph_matrices(pantograph, v, a0, a1)
-    # head reference: static contact-wire height at a support, pressed in by the static uplift
+    # head reference: static contact-wire height at a support, pressed in by the static uplift (shared by the
+    # contact wires the head rests on there)
+    wires = mesh.contact_wires
+    n_start = sum(1 for x, _ in wires if x[0] <= x_start <= x[-1])
     z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]) \
-        + pantograph.static_uplift / scenario.contact_stiffness
-    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers)
+        + pantograph.static_uplift / (scenario.contact_stiffness * n_start)
+    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers,
+                         contact_wires=wires)
     Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_steps = int(math.ceil((x_end - x_start) / (v * dt)))
     n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
-    force = np.zeros((n_steps + 1, n_p))
+    n_w = len(wires)
+    force = np.zeros((n_steps + 1, n_p * n_w))  # per contact pair, pantograph-major (heads.every_wire_pairs)
     xs = np.zeros((n_steps + 1, n_p))
     force[0], xs[0] = init.force, x0
     dropper = np.zeros((n_steps + 1, n_d))
@@ -148,12 +153,16 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
     cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr, mc_indices=indices,
                              m_values=m_values, c_values=c_values, free=free, q_static=state.q,
-                             x_contact=mesh.x_contact, dof_contact=mesh.dof_contact, support_dofs=sup_dofs.copy(),
+                             x_contact=np.concatenate([x for x, _ in wires]),
+                             dof_contact=np.concatenate([d for _, d in wires]).astype(np.int64),
+                             wire_start=np.cumsum([0] + [len(x) for x, _ in wires]).astype(np.int64),
+                             support_dofs=sup_dofs.copy(),
                              pad=int(pad))
     drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
                     stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
                     response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
-    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1)
+    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1,
+                      n_wires=n_w)
     n_s = len(pantograph.stages)
     run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
                 stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
@@ -171,13 +180,15 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     t = np.arange(n_steps + 1) * dt
     results = []
     for p in range(n_p):
-        raw = force[:, p]
+        per_wire = force[:, p * n_w: (p + 1) * n_w]
+        raw = per_wire[:, 0].copy() if n_w == 1 else per_wire.sum(axis=1)
         filtered = metrics.lowpass(raw, dt, scenario.filter_cutoff)
         inside = (xs[:, p] >= section[0]) & (xs[:, p] <= section[1])
         results.append(PantographResult(time=t, position=xs[:, p].copy(), force_raw=raw.copy(),
                                         force_filtered=filtered, in_analysis=inside,
                                         stats=metrics.contact_force_stats(raw, filtered, inside),
-                                        stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy()))
+                                        stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy(),
+                                        force_per_wire=None if n_w == 1 else per_wire.copy()))
     in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
     max_uplift = float(np.max(uplift[:, in_section]))
     return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x,

@@ -33,8 +33,9 @@ class FactorisedCatenary(NamedTuple):
     c_values: np.ndarray
     free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones
     q_static: np.ndarray  # (n,) m, static shape
-    x_contact: np.ndarray  # (n_cn,) m, contact-wire node positions
+    x_contact: np.ndarray  # (n_cn,) m, contact-wire node positions, wire after wire
     dof_contact: np.ndarray  # (n_cn,) w DOF of each contact-wire node
+    wire_start: np.ndarray  # (n_w + 1,) contact wire w is nodes wire_start[w]:wire_start[w + 1] of the two above
     support_dofs: np.ndarray  # (n_sup,) contact-wire w DOF at each support (uplift output)
     pad: int  # DOFs of a contact-force response window either side of its element
 
@@ -62,6 +63,9 @@ class Pantographs(NamedTuple):
     speed: float  # m/s
     z_ref: float  # m, head reference height (static contact-wire height at a support, pressed in)
     k_contact: float  # N/m, penalty contact stiffness
+    # contact pairs (pantograph head, contact wire): the contact unknowns, each unilateral, forces adding on the head
+    pair_pantograph: np.ndarray  # (n_c,) int, pantograph of each pair
+    pair_wire: np.ndarray  # (n_c,) int, contact wire of each pair (touched wherever the head is over it)
     # stage links (stage i on stage i - 1, the roof below the first); travel from the working position
     stage_response: np.ndarray  # (n_s, n_s) column i: displacements under a unit force pair on link i
     stage_compliance: np.ndarray  # (n_s, n_s) link travel under unit link force pairs
@@ -85,7 +89,7 @@ class State(NamedTuple):
     y: np.ndarray  # (n_p, n_s) m, pantograph displacements
     yv: np.ndarray  # (n_p, n_s)
     ya: np.ndarray  # (n_p, n_s)
-    active: np.ndarray  # (n_p,) bool, in contact
+    active: np.ndarray  # (n_c,) bool, contact pair in contact
     slack: np.ndarray  # (n_d,) bool, dropper slack
     stop: np.ndarray  # (n_p, n_s) int, bump stop engaged: +1 upper, -1 lower, 0 none
     extending: np.ndarray  # (n_p, n_s) bool, link velocity > 0 (selects the damping coefficient)
@@ -94,7 +98,7 @@ class State(NamedTuple):
 class Outputs(NamedTuple):
     """Time histories, row k at t = k dt (row 0 is the start, filled by the caller)."""
 
-    force: np.ndarray  # (n_steps + 1, n_p) N, contact force
+    force: np.ndarray  # (n_steps + 1, n_c) N, contact force of each contact pair
     x: np.ndarray  # (n_steps + 1, n_p) m, pantograph positions
     dropper: np.ndarray  # (n_steps + 1, n_d) N, dropper forces
     uplift: np.ndarray  # (n_steps + 1, n_sup) m, contact-wire displacement at the supports
@@ -103,13 +107,13 @@ class Outputs(NamedTuple):
 
 
 class StepPredictor(NamedTuple):
-    """Per-step work arrays: the linear predictor and the contact-force responses (one row per pantograph)."""
+    """Per-step work arrays: the linear predictor and the contact-force responses (one row per contact pair)."""
 
-    dofs: np.ndarray  # (n_p, 4) DOFs of the contact element under each pantograph
-    shape: np.ndarray  # (n_p, 4) Hermite shape values at the contact point
-    response: np.ndarray  # (n_p, width) windowed response of Keff to a unit contact force
-    response_lo: np.ndarray  # (n_p,) first DOF of each window
-    gap: np.ndarray  # (n_p,) m, penetration of the predictor (no correction force)
+    dofs: np.ndarray  # (n_c, 4) DOFs of the contact element under the pair's head on its wire
+    shape: np.ndarray  # (n_c, 4) Hermite shape values at the contact point
+    response: np.ndarray  # (n_c, width) windowed response of Keff to a unit contact force
+    response_lo: np.ndarray  # (n_c,) first DOF of each window
+    gap: np.ndarray  # (n_c,) m, penetration of the predictor (no correction force); -inf: head not over the wire
     dropper_stretch: np.ndarray  # (n_d,) m, change of dropper elongation in the predictor
     stage_travel: np.ndarray  # (n_p, n_s) m, link travel of the predictor (filled if pans.nonlinear)
     stage_rate: np.ndarray  # (n_p, n_s) m/s, link velocity of the predictor
@@ -118,7 +122,7 @@ class StepPredictor(NamedTuple):
 class Corrections(NamedTuple):
     """Unknowns of the in-step non-linear problem (filled by corrections.solve_active_set)."""
 
-    contact: np.ndarray  # (n_p,) N, contact forces
+    contact: np.ndarray  # (n_c,) N, contact force of each contact pair
     dropper: np.ndarray  # (n_d,) N, actual minus linear dropper force
     stop: np.ndarray  # (n_p, n_s) N, bump-stop force on each link (+ extends it)
     damper: np.ndarray  # (n_p, n_s) N, direction-dependent minus symmetric damper force on each link

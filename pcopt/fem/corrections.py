@@ -1,6 +1,7 @@
 """The in-step non-linear problem: contact forces, slack-dropper and pantograph-link corrections.
 
-Unknowns are the force of every pantograph in contact (lambda = k_c * penetration), the
+Unknowns are the force of every contact pair (pantograph head, contact wire) in contact
+(lambda = k_c * penetration; the forces of a head's pairs add on the head), the
 correction s_j = T_j - T_lin,j of every slack dropper (the actual tension-only force minus
 the linear spring in the factorised matrix) and, for non-linear pantographs, the force of
 every engaged bump stop (sigma = -k_stop * travel beyond the clearance) and the correction
@@ -16,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .heads import head_force
 from .links import link_rows, list_links, update_links
 
 MAX_ITERATIONS = 60
@@ -55,15 +57,17 @@ def solve_active_set(pred, pans, drop, state, corr):
     head = pans.Kinv.shape[0] - 1
     ghh = pans.Kinv[head, head]
     active, slack, lam, s = state.active, state.slack, corr.contact, corr.dropper
-    n_p, n_d = len(cp), len(d_c)
+    pair_p = pans.pair_pantograph
+    n_c, n_d = len(cp), len(d_c)
+    n_p = state.y.shape[0]
     n_s, nonlinear = pans.Kinv.shape[0], pans.nonlinear
-    idx = np.empty(n_p + n_d, dtype=np.int64)  # >= 0: pantograph p; < 0: dropper -(j + 1)
+    idx = np.empty(n_c + n_d, dtype=np.int64)  # >= 0: contact pair c; < 0: dropper -(j + 1)
     links = np.empty(2 * n_p * n_s if nonlinear else 0, dtype=np.int64)  # p * n_s + i, + n_p * n_s for a damper
     for _ in range(MAX_ITERATIONS):
         m = 0
-        for p in range(n_p):
-            if active[p]:
-                idx[m] = p
+        for c in range(n_c):
+            if active[c]:
+                idx[m] = c
                 m += 1
         for j in range(n_d):
             if slack[j]:
@@ -86,6 +90,8 @@ def solve_active_set(pred, pans, drop, state, corr):
                 lo = zp_lo[ak] if ak >= 0 else Zd_lo[-ak - 1]
                 if ai >= 0:
                     A[i, k] = _seen_by_contact(z, lo, gs[ai], Ns[ai])
+                    if ak >= 0 and ak != ai and pair_p[ak] == pair_p[ai]:  # the same head: pushed down together
+                        A[i, k] += ghh
                 else:
                     A[i, k] = _seen_by_dropper(z, lo, d_c[-ai - 1], d_m[-ai - 1])
             if ai >= 0:
@@ -126,24 +132,25 @@ def solve_active_set(pred, pans, drop, state, corr):
                     corr.damper[(key - n_p * n_s) // n_s, key % n_s] = sol[m0 + r]
         nz = np.flatnonzero(s)
         changed = False
-        for p in range(n_p):
-            pen = cp[p] - lam[p] * ghh
+        for c in range(n_c):
+            p = pair_p[c]
+            pen = cp[c] - head_force(pans, lam, p) * ghh
             if nonlinear:
                 for i in range(n_s):
                     f = corr.stop[p, i] + corr.damper[p, i]
                     if f != 0.0:
                         pen += f * pans.head_stage[i]
-            for pp in range(n_p):
+            for pp in range(n_c):
                 if lam[pp] != 0.0:
-                    pen -= lam[pp] * _seen_by_contact(zp[pp], zp_lo[pp], gs[p], Ns[p])
+                    pen -= lam[pp] * _seen_by_contact(zp[pp], zp_lo[pp], gs[c], Ns[c])
             for j in nz:
-                pen -= s[j] * _seen_by_contact(Zd[j], Zd_lo[j], gs[p], Ns[p])
-            if (pen > 0.0) != active[p]:
-                active[p] = pen > 0.0
+                pen -= s[j] * _seen_by_contact(Zd[j], Zd_lo[j], gs[c], Ns[c])
+            if (pen > 0.0) != active[c]:
+                active[c] = pen > 0.0
                 changed = True
         for j in range(n_d):
             dj = dlin[j]
-            for pp in range(n_p):
+            for pp in range(n_c):
                 if lam[pp] != 0.0:
                     dj += lam[pp] * _seen_by_dropper(zp[pp], zp_lo[pp], d_c[j], d_m[j])
             for jj in nz:

@@ -7,6 +7,8 @@ are local (the time-stepping matrix is mass-dominated, so a point load's respons
 within a few elements): each correction's response is a windowed solve, and a small dense
 active-set problem for the contact forces and slack-dropper corrections is solved inside
 every step until the contact and slack sets stop changing (nothing is lagged by a step).
+Contact unknowns are (pantograph head, contact wire) pairs: a head over several contact wires
+(an overlap) touches each unilaterally with its own penalty, the forces adding on the head.
 The pantographs are condensed chains; bump stops and direction-dependent dampers of their
 stages are further unknowns of the same in-step problem (see corrections.py).
 """
@@ -18,6 +20,7 @@ from numba import njit
 from . import band
 from .bundles import Corrections, Droppers, StepPredictor
 from .corrections import solve_active_set
+from .heads import head_force
 
 
 @njit(cache=True)
@@ -71,7 +74,7 @@ def _pantograph_update(pans, scheme, state, corr, p, y_lin, out, row):
     Returns the head displacement (m)."""
     a0, a2, dt = scheme.a0, scheme.a2, scheme.dt
     head = len(y_lin) - 1
-    y_new = y_lin - corr.contact[p] * pans.Kinv[:, head]
+    y_new = y_lin - head_force(pans, corr.contact, p) * pans.Kinv[:, head]
     if pans.nonlinear:
         for i in range(len(y_lin)):
             f = corr.stop[p, i] + corr.damper[p, i]
@@ -102,6 +105,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
     mc_indptr, mc_indices, m_values, c_values = cat.mc_indptr, cat.mc_indices, cat.m_values, cat.c_values
     free, q_static, x_nodes, dof_contact, sup_dofs, pad = (cat.free, cat.q_static, cat.x_contact, cat.dof_contact,
                                                            cat.support_dofs, cat.pad)
+    wire_start, pair_p, pair_w = cat.wire_start, pans.pair_pantograph, pans.pair_wire
     a0, a1, a2, dt = scheme.a0, scheme.a1, scheme.a2, scheme.dt
     d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
                                       drop.response, drop.response_lo)
@@ -109,7 +113,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
     x0, speed, z_ref = pans.x0, pans.speed, pans.z_ref
     u, v, a = state.u, state.v, state.a
     out_force, out_x, out_dropper, out_uplift = out.force, out.x, out.dropper, out.uplift
-    n, n_p, n_d, n_s = len(u), len(x0), len(d_c), pans.M.shape[0]
+    n, n_p, n_d, n_s, n_c = len(u), len(x0), len(d_c), pans.M.shape[0], len(pair_p)
     head = n_s - 1
     bw = lrow.shape[1] - 1
     pv = np.zeros(n + 2 * bw)
@@ -120,50 +124,59 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
         qv[bw + i] = a1 * u[i] + v[i]
     u_lin = np.empty(n)
     width = 2 * pad + 8
-    zp = np.zeros((n_p, width))
-    zp_lo = np.full(n_p, -1, dtype=np.int64)
-    win_lo = np.full(n_p, -1, dtype=np.int64)
-    win_L = np.zeros((n_p, bw + 1, width))
-    gs = np.empty((n_p, 4), dtype=np.int64)
-    Ns = np.empty((n_p, 4))
-    cp = np.empty(n_p)
+    zp = np.zeros((n_c, width))
+    zp_lo = np.full(n_c, -1, dtype=np.int64)
+    win_lo = np.full(n_c, -1, dtype=np.int64)
+    win_L = np.zeros((n_c, bw + 1, width))
+    gs = np.zeros((n_c, 4), dtype=np.int64)
+    Ns = np.zeros((n_c, 4))
+    cp = np.empty(n_c)
     y_lin = np.empty((n_p, n_s))
     dlin = np.empty(n_d)
     pred = StepPredictor(gs, Ns, zp, zp_lo, cp, dlin, np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
-    corr = Corrections(np.zeros(n_p), np.zeros(n_d), np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
+    corr = Corrections(np.zeros(n_c), np.zeros(n_d), np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
     lam, s = corr.contact, corr.dropper
     for step in range(n_steps):
         t = (step + 1) * dt
         band.step_solve(mc_indptr, mc_indices, m_values, c_values, pv, qv, free, lrow, lcol, inv_diag, y_pad, u_lin)
-        for p in range(n_p):  # pantograph predictors and the contact-force responses
-            xp = x0[p] + speed * t
-            g, N = contact_shape(x_nodes, xp, dof_contact)
-            gs[p] = g
-            Ns[p] = N
+        for p in range(n_p):  # pantograph predictors
             _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred)
+            out_x[step + 1, p] = x0[p] + speed * t
+        for c in range(n_c):  # the contact pairs' gaps and contact-force responses
+            p = pair_p[c]
+            xp = x0[p] + speed * t
+            w0, w1 = wire_start[pair_w[c]], wire_start[pair_w[c] + 1]
+            if xp < x_nodes[w0] or xp > x_nodes[w1 - 1]:  # the head is not over this wire
+                cp[c] = -np.inf
+                state.active[c] = False
+                zp_lo[c] = 0
+                zp[c, :] = 0.0
+                continue
+            g, N = contact_shape(x_nodes[w0:w1], xp, dof_contact[w0:w1])
+            gs[c] = g
+            Ns[c] = N
             lo = max(0, g[0] - pad)
             hi = min(n - 1, g[3] + pad)
-            if g[0] != win_lo[p]:  # a new element: factorise its window once
-                win_L[p, :, : hi - lo + 1] = band.window_factor(Keff, lo, hi)
-                win_lo[p] = g[0]
-            zp[p, :] = 0.0
-            band.window_apply(win_L[p, :, : hi - lo + 1], lo, g, N * free[g], zp[p])
-            zp_lo[p] = lo
+            if g[0] != win_lo[c]:  # a new element: factorise its window once
+                win_L[c, :, : hi - lo + 1] = band.window_factor(Keff, lo, hi)
+                win_lo[c] = g[0]
+            zp[c, :] = 0.0
+            band.window_apply(win_L[c, :, : hi - lo + 1], lo, g, N * free[g], zp[c])
+            zp_lo[c] = lo
             w = 0.0
             for k in range(4):
                 w += N[k] * (q_static[g[k]] + u_lin[g[k]])
-            cp[p] = z_ref + y_lin[p, head] - w
-            out_x[step + 1, p] = xp
+            cp[c] = z_ref + y_lin[p, head] - w
         for j in range(n_d):
             dlin[j] = u_lin[d_m[j]] - u_lin[d_c[j]]
         ok = solve_active_set(pred, pans, drop, state, corr)
         if not ok:
             return step + 1
-        for p in range(n_p):  # corrections added to the linear predictor
-            if lam[p] != 0.0:
-                lo = zp_lo[p]
+        for c in range(n_c):  # corrections added to the linear predictor
+            if lam[c] != 0.0:
+                lo = zp_lo[c]
                 for i in range(min(width, n - lo)):
-                    u_lin[lo + i] += lam[p] * zp[p, i]
+                    u_lin[lo + i] += lam[c] * zp[c, i]
         for j in range(n_d):
             if s[j] != 0.0:
                 lo = Zd_lo[j]
@@ -178,8 +191,11 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
             qv[bw + i] = a1 * u[i] + v[i]
         for p in range(n_p):
             z_head = _pantograph_update(pans, scheme, state, corr, p, y_lin[p], out, step + 1)
-            out_force[step + 1, p] = lam[p]
-            if not (np.isfinite(lam[p]) and abs(lam[p]) < 1e6 and abs(z_head) < 100.0):
+            if not abs(z_head) < 100.0:
+                return step + 1
+        for c in range(n_c):
+            out_force[step + 1, c] = lam[c]
+            if not (np.isfinite(lam[c]) and abs(lam[c]) < 1e6):
                 return step + 1
         for j in range(n_d):
             e = d_e0[j] + u[d_m[j]] - u[d_c[j]]
@@ -198,12 +214,13 @@ def advance_free_pantographs(scheme, pans, state, out, n_steps):
     alone. ``state.u``/``v``/``a`` and ``out.force``/``x``/``dropper``/``uplift`` are not used.
     Returns the step at which the in-step solve did not settle, or -1."""
     n_p, n_s = state.y.shape
+    n_c = len(pans.pair_pantograph)
     drop = Droppers(np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0), np.empty(0),
                     np.zeros((0, 1)), np.empty(0, dtype=np.int64), False)
-    pred = StepPredictor(np.zeros((n_p, 4), dtype=np.int64), np.zeros((n_p, 4)), np.zeros((n_p, 1)),
-                         np.zeros(n_p, dtype=np.int64), np.full(n_p, -np.inf), np.empty(0), np.zeros((n_p, n_s)),
+    pred = StepPredictor(np.zeros((n_c, 4), dtype=np.int64), np.zeros((n_c, 4)), np.zeros((n_c, 1)),
+                         np.zeros(n_c, dtype=np.int64), np.full(n_c, -np.inf), np.empty(0), np.zeros((n_p, n_s)),
                          np.zeros((n_p, n_s)))
-    corr = Corrections(np.zeros(n_p), np.empty(0), np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
+    corr = Corrections(np.zeros(n_c), np.empty(0), np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
     y_lin = np.empty((n_p, n_s))
     state.active[:] = False
     for step in range(n_steps):

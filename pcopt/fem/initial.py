@@ -11,6 +11,7 @@ from . import band
 from .assemble import Assembly, constrain
 from .bundles import Pantographs
 from .dynamics import contact_shape
+from .heads import every_wire_pairs
 from .mesh import Mesh
 from .static import StaticState
 
@@ -37,10 +38,13 @@ class PantographMatrices:
     nonlinear: bool  # any stop or direction-dependent damper
 
     def bundle(self, *, x0: np.ndarray, speed: float, z_ref: float, k_contact: float,
-               rate_per_travel: float) -> Pantographs:
-        """The kernels' view of ``len(x0)`` such pantographs (see :class:`bundles.Pantographs`)."""
+               rate_per_travel: float, n_wires: int = 1) -> Pantographs:
+        """The kernels' view of ``len(x0)`` such pantographs, each head paired with every one of
+        ``n_wires`` contact wires (see :class:`bundles.Pantographs`)."""
+        pair_p, pair_w = every_wire_pairs(len(x0), n_wires)
         return Pantographs(Kinv=self.Kinv, M=self.M, C=self.C, force=self.force, x0=np.asarray(x0, float),
                            speed=float(speed), z_ref=float(z_ref), k_contact=float(k_contact),
+                           pair_pantograph=pair_p, pair_wire=pair_w,
                            stage_response=self.stage_response, stage_compliance=self.stage_compliance,
                            head_stage=self.head_stage, stage_head=self.stage_head, clearance_up=self.clearance_up,
                            clearance_down=self.clearance_down, stop_stiffness=self.stop_stiffness,
@@ -101,15 +105,18 @@ def influence_pad(L: np.ndarray, mesh: Mesh) -> int:
 class InitialState:
     u: np.ndarray  # catenary displacement from the static shape
     y: np.ndarray  # (n_p, n_s) pantograph displacements
-    force: np.ndarray  # N, contact force of each pantograph
-    active: np.ndarray  # bool, in contact
+    force: np.ndarray  # N, contact force of each contact pair (pantograph-major, as heads.every_wire_pairs)
+    active: np.ndarray  # bool, pair in contact
     slack: np.ndarray  # bool, dropper slack
     dropper_delta: np.ndarray  # m, change of dropper elongation
 
 
 def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: PantographMatrices, x0: np.ndarray,
-                  z_ref: float, k_contact: float, tension_only: bool = True, max_iterations: int = 50) -> InitialState:
-    """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run)."""
+                  z_ref: float, k_contact: float, tension_only: bool = True, max_iterations: int = 50,
+                  contact_wires: tuple[tuple[np.ndarray, np.ndarray], ...] | None = None) -> InitialState:
+    """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run),
+    each head touching every one of ``contact_wires`` ((x, w DOF) of the nodes; default the
+    mesh's one contact wire) that it is over."""
     try:
         kp_inv = np.linalg.inv(pan.K)
     except np.linalg.LinAlgError:
@@ -118,7 +125,12 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
     y_free = kp_inv @ pan.force
     dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     kd, e0 = asm.dropper_stiffness, state.dropper_elongation
-    shapes = [contact_shape(mesh.x_contact, x, mesh.dof_contact) for x in x0]
+    wires = contact_wires if contact_wires is not None else ((mesh.x_contact, mesh.dof_contact),)
+    pair_p, pair_w = every_wire_pairs(len(x0), len(wires))
+    over = np.array([wires[w][0][0] <= x0[p] <= wires[w][0][-1] for p, w in zip(pair_p, pair_w)], dtype=bool)
+    touching = np.flatnonzero(over)
+    shapes = [contact_shape(wires[pair_w[c]][0], x0[pair_p[c]], wires[pair_w[c]][1]) for c in touching]
+    same_head = pair_p[touching][:, None] == pair_p[touching][None, :]
     slack = (e0 < 0.0) & tension_only
     n = len(state.q)
     for _ in range(max_iterations):
@@ -134,15 +146,15 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         f[asm.end_dofs] = 0.0
         u_f = np.empty(n)
         band.solve(L, f, u_f)
-        Z = np.empty((len(x0), n))
+        Z = np.empty((len(shapes), n))
         for p, (g, N) in enumerate(shapes):
             e = np.zeros(n)
             e[g] = N
             e[asm.end_dofs] = 0.0
             band.solve(L, e, Z[p])
         # penetration_p = z_ref + y_free_h - lam_p kp_inv_hh - N_p.(q + u_f + sum_q lam_q Z_q) = 0 (in contact)
-        G = np.array([[N @ Z[q][g] for q in range(len(x0))] for g, N in shapes]) + kp_inv[head, head] * np.eye(len(x0))
-        G += np.eye(len(x0)) / k_contact
+        G = np.array([[N @ Z[q][g] for q in range(len(shapes))] for g, N in shapes]) + kp_inv[head, head] * same_head
+        G += np.eye(len(shapes)) / k_contact
         c = np.array([z_ref + y_free[head] - N @ (state.q[g] + u_f[g]) for g, N in shapes])
         lam = np.linalg.solve(G, c)
         if np.any(lam <= 0.0):
@@ -155,10 +167,13 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         slack = now
     else:
         raise SimulationError("the static start did not settle (dropper slack iteration)")
-    y = np.array([y_free - lp * kp_inv[:, head] for lp in lam])
+    force = np.zeros(len(pair_p))
+    force[touching] = lam
+    on_head = np.array([force[pair_p == p].sum() for p in range(len(x0))])
+    y = np.array([y_free - lp * kp_inv[:, head] for lp in on_head])
     travel = y - np.concatenate([np.zeros((len(x0), 1)), y[:, :-1]], axis=1)
     for stage in np.flatnonzero(np.any((travel >= pan.clearance_up) | (-travel >= pan.clearance_down), axis=0)):
         raise InputError(field=f"pantograph.stages[{stage}]", reason=f"starts on its bump stop: static travel "
                          f"{np.abs(travel[:, stage]).max() * 1e3:.2f} mm from the working position reaches "
                          "the clearance")
-    return InitialState(u=u, y=y, force=lam, active=np.ones(len(x0), dtype=bool), slack=slack, dropper_delta=delta)
+    return InitialState(u=u, y=y, force=force, active=over, slack=slack, dropper_delta=delta)

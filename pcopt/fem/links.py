@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from numba import njit
 
+from .heads import head_force
+
 
 @njit(cache=True)
 def list_links(pans, state, links):
@@ -57,7 +59,7 @@ def link_rows(pred, pans, state, idx, m0, links, A, b):
             if other // n_s == p:
                 A[row, m0 + c] = G[i, other % n_s]
         for c in range(m0):
-            if idx[c] == p:  # the contact force of the same pantograph (pushes its head down)
+            if idx[c] >= 0 and pans.pair_pantograph[idx[c]] == p:  # a contact force on its head (pushes it down)
                 A[row, c] = -g[i]
                 A[c, row] = -h[i]
         if damper:
@@ -78,7 +80,7 @@ def update_links(pred, pans, state, corr):
     changed = False
     for p in range(n_p):
         for i in range(n_s):
-            moved = -corr.contact[p] * g[i]
+            moved = -head_force(pans, corr.contact, p) * g[i]
             for k in range(n_s):
                 f = corr.stop[p, k] + corr.damper[p, k]
                 if f != 0.0:

@@ -37,6 +37,11 @@ class Mesh:
     n_dof: int
     bandwidth: int  # half-bandwidth (number of sub-diagonals)
 
+    @property
+    def contact_wires(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """(node positions in m, w DOF of each node) of every contact wire a head may touch."""
+        return ((self.x_contact, self.dof_contact),)
+
 
 def _nodes(breaks: np.ndarray, h: float) -> np.ndarray:
     pieces = []
