@@ -32,6 +32,10 @@ NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally
 
 
 def _static(catenary: Catenary, scenario: Scenario):
+    if catenary.overlap is not None:
+        from .fem.line import line_static
+
+        return line_static(catenary, scenario.element_length, scenario.messenger_element_length)
     mesh = build_mesh(catenary, scenario.element_length, scenario.messenger_element_length)
     return mesh, equilibrium(catenary, mesh, dropper_lengths(catenary, mesh))
 
@@ -72,8 +76,12 @@ def static_elasticity(catenary: Catenary, scenario: Scenario | None = None, *, s
 
 
 def analysis_section(catenary: Catenary, scenario: Scenario) -> tuple[float, float]:
-    """(start, end) in m of the scenario's analysis spans on ``catenary``."""
+    """(start, end) in m of the scenario's analysis spans on ``catenary`` (an overlap line by
+    default: its "line" window, the central spans of both sections and the overlap)."""
     first, last = scenario.spans_analysed(catenary.n_spans)
+    if catenary.overlap is not None and scenario.analysis_spans is None:
+        (lo, hi), = catenary.overlap.windows()["line"]
+        first, last = lo + 1, hi
     supports = catenary.support_positions
     return supports[first - 1], supports[last]
 
@@ -103,8 +111,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     if v >= c:
         raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
-    first, _ = scenario.spans_analysed(catenary.n_spans)
     section = analysis_section(catenary, scenario)
+    first = catenary.support_positions.index(section[0]) + 1
     x_start = 0.0  # the first support
     x_end = section[1] + END_MARGIN_S * v
     lead = (scenario.n_pantographs - 1) * scenario.pantograph_spacing

@@ -36,11 +36,12 @@ class Mesh:
     stitch_dofs: tuple[np.ndarray, ...]  # w DOF of each of those nodes (ends: messenger DOFs)
     n_dof: int
     bandwidth: int  # half-bandwidth (number of sub-diagonals)
+    extra_contact_wires: tuple[tuple[np.ndarray, np.ndarray], ...] = ()  # further sections' (x, w DOF), fem.line
 
     @property
     def contact_wires(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
         """(node positions in m, w DOF of each node) of every contact wire a head may touch."""
-        return ((self.x_contact, self.dof_contact),)
+        return ((self.x_contact, self.dof_contact),) + self.extra_contact_wires
 
 
 def _nodes(breaks: np.ndarray, h: float) -> np.ndarray:
@@ -83,6 +84,8 @@ def _stitched(catenary: Catenary, support_x, dropper_span, dropper_span_index):
     counts = np.bincount(dropper_span, minlength=len(support_x) - 1)
     out = []
     for k in range(1, len(support_x) - 1):
+        if counts[k - 1] == 0 or counts[k] == 0:
+            continue  # no stitch wire next to an anchoring span
         before = (dropper_span == k - 1) & (dropper_span_index >= counts[k - 1] - sw.droppers_per_side)
         after = (dropper_span == k) & (dropper_span_index < sw.droppers_per_side)
         out.append((support_x[k] - 0.5 * sw.length, support_x[k] + 0.5 * sw.length, np.flatnonzero(before | after)))

@@ -54,6 +54,8 @@ def _support_conditions(catenary: Catenary, asm: Assembly):
     else:
         h = np.asarray(catenary.support_heights, float)
         values = np.concatenate([h, h + catenary.encumbrance])
+    if catenary.messenger_heights is not None:
+        values[len(sc):] = catenary.messenger_heights
     return dofs, values
 
 

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import InputError, require
+from .overlap import Overlap
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,7 +75,8 @@ class StitchWire(Wire):
 class Span:
     """One span of a span-by-span line: length, droppers (positions from the span start and
     either unstretched ``dropper_lengths`` or a ``presag`` below the chord of the two
-    support heights, positive down)."""
+    support heights, positive down). An anchoring span (an overlap's last span of a section)
+    has no droppers: empty positions and an empty ``presag`` or ``dropper_lengths``."""
 
     length: float  # m
     dropper_positions: tuple[float, ...]  # m from the start of the span
@@ -83,7 +85,7 @@ class Span:
 
     def __post_init__(self) -> None:
         _positive(self.length, "length", "m")
-        _check_droppers(self.length, self.dropper_positions, self.dropper_lengths, self.presag, None)
+        _check_droppers(self.length, self.dropper_positions, self.dropper_lengths, self.presag, None, allow_none=True)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -177,6 +179,8 @@ class Catenary:
     stitch_wire: StitchWire | None = None
     damping_droppers: DampingDroppers | None = None
     irregularity: Irregularity | None = None
+    messenger_heights: tuple[float, ...] | None = None  # m above nominal at each support (default: contact + encumbrance)
+    overlap: Overlap | None = None  # a line of two tensioning sections built from this one (pcopt.model.overlap)
 
     def __post_init__(self) -> None:
         require(bool(self.name), field="name", reason="must not be empty")
@@ -195,7 +199,7 @@ class Catenary:
             for i, span in enumerate(self.spans):
                 try:
                     _check_droppers(span.length, span.dropper_positions, span.dropper_lengths, span.presag,
-                                    self.encumbrance)
+                                    self.encumbrance, allow_none=True)
                 except InputError as exc:
                     raise exc.within(prefix=f"spans[{i}].") from None
             kinds = {span.presag is None for span in self.spans}
@@ -207,12 +211,24 @@ class Catenary:
                     reason=f"{self.span_length} m is not the mean {mean} m of the spans listed")
             object.__setattr__(self, "n_spans", len(self.spans))
             object.__setattr__(self, "span_length", mean)
+        if self.overlap is not None:
+            require(self.spans is None, field="spans", reason="an overlap line is built from one repeated span")
+            require(self.n_spans == self.overlap.line_spans, field="n_spans",
+                    reason=f"the overlap line has {self.overlap.line_spans} spans (got {self.n_spans})")
+            require(self.support_heights is None and self.messenger_heights is None, field="support_heights",
+                    reason="an overlap line sets its heights from [catenary.overlap]")
         if self.support_heights is not None:
             require(len(self.support_heights) == self.n_spans + 1, field="support_heights",
                     reason=f"{len(self.support_heights)} values for {self.n_spans + 1} supports")
             for i, h in enumerate(self.support_heights):
-                require(math.isfinite(h) and abs(h) <= 1.0, field=f"support_heights[{i}]",
-                        reason=f"must be within [-1, 1] m of nominal (got {h})")
+                require(math.isfinite(h) and -1.0 <= h <= 3.0, field=f"support_heights[{i}]",
+                        reason=f"must be within [-1, 3] m of nominal (3 m: an anchor; got {h})")
+        if self.messenger_heights is not None:
+            require(len(self.messenger_heights) == self.n_spans + 1, field="messenger_heights",
+                    reason=f"{len(self.messenger_heights)} values for {self.n_spans + 1} supports")
+            for i, h in enumerate(self.messenger_heights):
+                require(math.isfinite(h) and 0.0 < h <= 4.0, field=f"messenger_heights[{i}]",
+                        reason=f"must be within (0, 4] m above nominal (got {h})")
         if self.stitch_wire is not None:
             self._check_stitch()
         if (self.dropper_stiffness is None) == (self.dropper_axial_stiffness is None):
@@ -230,7 +246,7 @@ class Catenary:
         require(math.isfinite(self.tension_efficiency) and 0.5 <= self.tension_efficiency <= 1.5,
                 field="tension_efficiency", reason=f"must be within [0.5, 1.5] (got {self.tension_efficiency})")
         if self.damping_droppers is not None:
-            fewest = min(len(span.dropper_positions) for span in self.span_list())
+            fewest = min(len(span.dropper_positions) for span in self.span_list() if span.dropper_positions)
             for i, d in enumerate(self.damping_droppers.droppers):
                 require(-fewest <= d < fewest, field=f"damping_droppers.droppers[{i}]",
                         reason=f"no dropper {d} in a span of {fewest} droppers")
@@ -240,6 +256,8 @@ class Catenary:
         spans = self.span_list()
         for i in range(1, len(spans)):
             before, after = spans[i - 1], spans[i]
+            if not (before.dropper_positions and after.dropper_positions):
+                continue  # no stitch wire next to an anchoring span
             require(sw.length / 2 < min(before.length, after.length) / 2, field="stitch_wire.length",
                     reason=f"{sw.length} m reaches past the middle of span {i} or {i + 1}")
             for side, positions in (("before", [before.length - x for x in reversed(before.dropper_positions)]),
@@ -292,8 +310,8 @@ class Catenary:
         return self.contact_wire.wave_speed(self.tension_efficiency)
 
 
-def _check_droppers(span_length, positions, lengths, presag, encumbrance) -> None:
-    require(len(positions) >= 1, field="dropper_positions", reason="at least one dropper is needed")
+def _check_droppers(span_length, positions, lengths, presag, encumbrance, allow_none: bool = False) -> None:
+    require(len(positions) >= 1 or allow_none, field="dropper_positions", reason="at least one dropper is needed")
     previous = 0.0
     for i, x in enumerate(positions):
         require(math.isfinite(x) and 0.0 < x < span_length, field=f"dropper_positions[{i}]",
