@@ -17,15 +17,20 @@ name                unit   what
 ``contact_loss``    %      share of samples with zero raw force
 ``uplift_mm``       mm     largest contact-wire uplift at a support in the analysis section
                            (a property of the run: the same for every pantograph)
+``double_contact_m`` m     overlap lines: length run touching both sections' contact wires
+``wrong_section``   -      overlap lines: 1 if it touched section 2's wire before the overlap
+                           spans or section 1's after them, else 0
 ==================  =====  =====================================================================
 
 Pantographs: ``leading`` (the first in the direction of travel), ``trailing`` (the last),
 ``any`` (the worst of them: the largest value where larger is worse, the smallest where smaller
 is worse — see :func:`select`), or a number 1..n counted from the leading one.
-Windows: ``analysis``, the scenario's analysis section.
+Windows: ``analysis``, the scenario's analysis section; on overlap lines also ``central`` (the
+central spans of both sections), ``overlap`` (the overlap spans) and ``line`` (all of them).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
@@ -33,7 +38,8 @@ from .errors import InputError
 from .results import ContactForceStats, SimulationResult
 from .standards import target_mean_force
 
-WINDOWS = ("analysis",)
+WINDOWS = ("analysis", "central", "overlap", "line")
+OVERLAP_WINDOWS = WINDOWS[1:]
 PANTOGRAPH_CHOICES = ("leading", "trailing", "any")
 
 
@@ -44,10 +50,27 @@ class RunSummary:
     speed: float  # m/s
     stats: tuple[ContactForceStats, ...]  # per pantograph, leading first, over the analysis section
     max_uplift: float  # m, largest contact-wire uplift at a support in the analysis section
+    windows: tuple[dict[str, ContactForceStats], ...] | None = None  # per pantograph (overlap lines)
+    double_contact_m: tuple[float, ...] | None = None  # per pantograph (overlap lines)
+    wrong_section: tuple[bool, ...] | None = None  # per pantograph (overlap lines)
 
     @classmethod
     def of(cls, result: SimulationResult) -> "RunSummary":
-        return cls(speed=result.speed, stats=tuple(p.stats for p in result.pantographs), max_uplift=result.max_uplift)
+        overlap = [p.overlap for p in result.pantographs]
+        if overlap[0] is None:
+            return cls(speed=result.speed, stats=tuple(p.stats for p in result.pantographs),
+                       max_uplift=result.max_uplift)
+        return cls(speed=result.speed, stats=tuple(p.stats for p in result.pantographs), max_uplift=result.max_uplift,
+                   windows=tuple(o.windows for o in overlap), double_contact_m=tuple(o.double_contact_m for o in overlap),
+                   wrong_section=tuple(o.wrong_section_contact for o in overlap))
+
+    def in_window(self, window: str) -> "RunSummary":
+        """The same run with the statistics of ``window``."""
+        if window == "analysis":
+            return self
+        if self.windows is None:
+            raise InputError(field="window", reason=f"window {window!r} exists only on overlap lines")
+        return dataclasses.replace(self, stats=tuple(w[window] for w in self.windows))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -71,7 +94,16 @@ CATALOGUE: dict[str, MeasureDefinition] = {d.name: d for d in (
     MeasureDefinition(name="stat_min", unit="N", read=_stat("stat_min")),
     MeasureDefinition(name="contact_loss", unit="%", read=_stat("contact_loss_pct")),
     MeasureDefinition(name="uplift_mm", unit="mm", read=lambda r, p: 1000.0 * r.max_uplift),
+    MeasureDefinition(name="double_contact_m", unit="m", read=lambda r, p: _overlap_only(r, "double_contact_m")[p]),
+    MeasureDefinition(name="wrong_section", unit="-", read=lambda r, p: float(_overlap_only(r, "wrong_section")[p])),
 )}
+
+
+def _overlap_only(run: RunSummary, name: str):
+    values = getattr(run, name)
+    if values is None:
+        raise InputError(field="measure", reason=f"{name!r} exists only on overlap lines")
+    return values
 
 
 def definition(name: str) -> MeasureDefinition:
@@ -105,5 +137,6 @@ def select(run: RunSummary, name: str, selector: str | int, window: str, *, wors
     if window not in WINDOWS:
         raise InputError(field="window", reason=f"unknown window {window!r}; choose from {list(WINDOWS)}")
     read = definition(name).read
+    run = run.in_window(window)
     values = [read(run, p) for p in pantograph_indices(selector, len(run.stats))]
     return max(values) if worst == "max" else min(values)

@@ -75,6 +75,21 @@ class PantographResult:
     stop_force: np.ndarray | None = None  # N, (n_samples, n_stages) bump-stop force on each stage (+ up)
     force_per_wire: np.ndarray | None = None  # N, (n_samples, n_contact_wires) raw force on each contact wire
     # (None: a line with one contact wire, where it is force_raw)
+    overlap: "OverlapContact | None" = None  # windows and double contact (overlap lines only)
+
+
+@dataclass(frozen=True, kw_only=True)
+class OverlapContact:
+    """One pantograph on an overlap line (pcopt.model.overlap): statistics in the named windows,
+    the length of double contact and whether it touched the wrong section's wire."""
+
+    windows: dict[str, ContactForceStats]  # "central" (both sections), "overlap", "line"
+    double_contact_m: float  # m run with raw force on both sections' wires
+    wrong_section_contact: bool  # section 2's wire touched before the overlap spans or section 1's after them
+
+    def as_dict(self) -> dict:
+        return {"windows": {k: v.as_dict() for k, v in self.windows.items()},
+                "double_contact_m": self.double_contact_m, "wrong_section_contact": self.wrong_section_contact}
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -25,7 +25,7 @@ from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
 from .fem.static import StaticState, dropper_lengths, equilibrium
 from .model import Catenary, Pantograph, Scenario
-from .results import Elasticity, PantographResult, QuasiStaticContact, SimulationResult, StaticShape
+from .results import Elasticity, OverlapContact, PantographResult, QuasiStaticContact, SimulationResult, StaticShape
 
 END_MARGIN_S = 0.3  # s of travel past the analysis section
 NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally stable, no numerical damping)
@@ -122,6 +122,9 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
         raise InputError(field="pantograph_spacing", reason=f"the leading pantograph would run off the "
                          f"{catenary.length:.0f} m line before the trailing one leaves the analysis section; "
                          "model more spans or reduce the spacing")
+    if catenary.overlap is not None and lead > section[0] - 0.5 * catenary.span_length + 1e-6:
+        raise InputError(field="overlap.run_in_spans", reason=f"the leading pantograph would start {lead:.0f} m along "
+                         f"the line, less than half a span before the windows at {section[0]:.0f} m; give more run-in spans")
     mesh, state = _static(catenary, scenario)
     asm = state.assembly
     a0 = 1.0 / (NEWMARK_BETA * dt * dt)
@@ -196,13 +199,32 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                                         force_filtered=filtered, in_analysis=inside,
                                         stats=metrics.contact_force_stats(raw, filtered, inside),
                                         stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy(),
-                                        force_per_wire=None if n_w == 1 else per_wire.copy()))
+                                        force_per_wire=None if n_w == 1 else per_wire.copy(),
+                                        overlap=None if catenary.overlap is None else _overlap_contact(
+                                            catenary, xs[:, p], raw, filtered, per_wire, v * dt)))
     in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
     max_uplift = float(np.max(uplift[:, in_section]))
     return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x,
                             support_uplift=uplift, dropper_x=mesh.dropper_x, dropper_force=dropper,
                             analysis_section=section, max_uplift=max_uplift, static=_shape(catenary, mesh, state),
                             wave=metrics.wave_indicators(catenary, v), wall_s=time.perf_counter() - start)
+
+
+def _overlap_contact(catenary: Catenary, x: np.ndarray, raw: np.ndarray, filtered: np.ndarray,
+                     per_wire: np.ndarray, step_m: float) -> OverlapContact:
+    """Window statistics, double contact (m) and wrong-section contact of one pantograph on an overlap line."""
+    ov, poles = catenary.overlap, np.asarray(catenary.support_positions)
+    windows = {}
+    for name, ranges in ov.windows().items():
+        mask = np.zeros(len(x), dtype=bool)
+        for lo, hi in ranges:
+            mask |= (x >= poles[lo]) & (x <= poles[hi])
+        windows[name] = metrics.contact_force_stats(raw, filtered, mask)
+    (first, last), = ov.windows()["overlap"]
+    touching = per_wire > 0.0
+    wrong = bool(np.any(touching[:, 1] & (x < poles[first])) or np.any(touching[:, 0] & (x > poles[last])))
+    return OverlapContact(windows=windows, double_contact_m=float(np.count_nonzero(touching.all(axis=1)) * step_m),
+                          wrong_section_contact=wrong)
 
 
 def _dropper_windows(keff: np.ndarray, dropper_dofs: np.ndarray, pad: int):

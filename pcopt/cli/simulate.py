@@ -112,7 +112,8 @@ def simulation_json(result, *, jit_s: float = 0.0) -> dict:
     wave = result.wave.as_dict()
     wave = {"wave_speed_kmh": wave.pop("wave_speed") / KMH, **wave}
     return {"speed_kmh": round(result.speed / KMH, 9), "wall_s": result.wall_s, "jit_s": jit_s,
-            "pantographs": [p.stats.as_dict() for p in result.pantographs],
+            "pantographs": [p.stats.as_dict() if p.overlap is None else {**p.stats.as_dict(), **p.overlap.as_dict()}
+                            for p in result.pantographs],
             "max_uplift_mm": 1e3 * result.max_uplift, "wave": wave}
 
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ..errors import InputError
 from .catenary import Catenary, RayleighDamping, StitchWire, Wire
+from .overlap import Overlap
 from .pantograph import Pantograph, PantographStage
 
 RAYLEIGH_2002 = RayleighDamping(alpha=0.0125, beta=1e-4)  # assumption for both models: the 2002 reference damping
@@ -145,8 +146,51 @@ def simple_400_catenary() -> Catenary:
     return _hs400("simple-400", None)
 
 
+# Overlap study lines (physics.md 6): two tensioning sections of a 350 km/h-class stitched line. From the
+# source: 65 m spans, 7 droppers at 6.00 / 9.48 / 8.70 m spacings from the support (mirrored), nominal height
+# 5.3 m, messenger support 6.6 m (encumbrance 1.3 m), tensioning devices at 7.3 m (contact) and 8.2 m (messenger),
+# h1 0.6 m, h2 0.035 m, the 5-span wire 0.231 m up half a span from the crossing. The wires are assumptions
+# after the values commonly published for the Spanish EAC-350 design (not in our reference files): contact wire
+# CuMg 150 mm^2, 1.334 kg/m, 31.5 kN; messenger Bz 95 mm^2, 0.851 kg/m, 15.75 kN; stitch wire Bz 35 mm^2,
+# 2.8 kN, 18 m. Everything else is an assumption (below).
+OVERLAP_SPAN = 65.0  # m (source)
+_half = (6.00, 6.00 + 9.48, 6.00 + 9.48 + 8.70)  # m from the support (source spacings)
+OVERLAP_DROPPERS = _half + (32.5,) + tuple(65.0 - x for x in reversed(_half))  # the 4th at mid-span
+
+
+def _overlap(name: str, spans: int) -> Catenary:
+    overlap = Overlap(spans=spans, h1=0.6, h2=0.035, h_half=0.231, contact_anchor_height=7.3 - 5.3,
+                      messenger_anchor_height=8.2 - 5.3, central_spans=5,  # the study's 5 central spans per section
+                      run_in_spans=4,  # assumption: a leading pantograph 200 m ahead starts a span before them
+                      run_out_spans=4)  # assumption: room for a leading pantograph 200 m ahead at 300 km/h
+    return Catenary(
+        name=name, span_length=OVERLAP_SPAN, n_spans=overlap.line_spans, encumbrance=6.6 - 5.3,
+        dropper_positions=OVERLAP_DROPPERS,
+        presag=(0.0,) * 7,  # assumption: no pre-sag (high-speed lines are commonly built level)
+        # assumption (EAC-350, see above): EI as the benchmark's 150 mm^2 wire
+        contact_wire=Wire(mass_per_length=1.334, tension=31.5e3, bending_stiffness=195.0),
+        messenger_wire=Wire(mass_per_length=0.851, tension=15.75e3, bending_stiffness=131.7),  # assumption: EI
+        stitch_wire=StitchWire(length=18.0, tension=2.8e3, mass_per_length=0.31, bending_stiffness=0.0,
+                               droppers_per_side=1),  # assumption (EAC-350); a stranded wire, a pure string
+        dropper_axial_stiffness=200e3,  # assumption: droppers, clamps and supports as the benchmark's
+        dropper_mass_per_length=0.117, clamp_mass_contact=0.165, clamp_mass_messenger=0.195,
+        steady_arm_stiffness=2673.58, steady_arm_mass=1.0, messenger_support_stiffness=500e3,
+        damping=RAYLEIGH_2002, overlap=overlap)
+
+
+def overlap_4span_catenary() -> Catenary:
+    """Two tensioning sections of a 350 km/h-class stitched line meeting in a 4-span overlap."""
+    return _overlap("overlap-4span", 4)
+
+
+def overlap_5span_catenary() -> Catenary:
+    """As ``overlap-4span`` with a 5-span overlap (crossing point at mid-span)."""
+    return _overlap("overlap-5span", 5)
+
+
 CATENARIES = {"en50318-2002": en50318_2002_catenary, "benchmark": benchmark_catenary,
-              "stitched-400": stitched_400_catenary, "simple-400": simple_400_catenary}
+              "stitched-400": stitched_400_catenary, "simple-400": simple_400_catenary,
+              "overlap-4span": overlap_4span_catenary, "overlap-5span": overlap_5span_catenary}
 PANTOGRAPHS = {"en50318-2002": en50318_2002_pantograph, "benchmark": benchmark_pantograph}
 
 

@@ -1,0 +1,142 @@
+"""Overlap lines: two tensioning sections, a head on two contact wires (issue 11).
+
+Geometry and shape-finding are checked cheaply on the static shape; the study's checks at
+300 km/h with two pantographs on ``overlap-4span`` share one run (about half a minute); the
+comparisons that need further runs (h1 lowered, the 5-span overlap) are marked slow.
+"""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from pcopt.cli.simulate import simulation_json
+from pcopt.errors import InputError
+from pcopt.fem.line import line_static
+from pcopt.measures import RunSummary, select
+from pcopt.model import Overlap, Scenario, builtin_catenary, builtin_pantograph, toml_io
+from pcopt.model.overlap import sections
+from pcopt.simulator import simulate
+
+UPLIFT = 157.0  # N, the EN 50367 AC target mean force at 300 km/h (0.00097 * 300^2 + 70)
+SCENARIO = Scenario.at_kmh(300, n_pantographs=2, pantograph_spacing=200.0)
+
+
+def pantograph():
+    return dataclasses.replace(builtin_pantograph("benchmark"), static_uplift=UPLIFT)
+
+
+@pytest.mark.parametrize("spans, expected", [
+    (4, (0.0, 0.0, 0.035, 0.6, 2.0)),
+    (5, (0.0, 0.0, 0.0, 0.231, 0.6, 2.0)),
+    (3, (0.0, 0.0, 0.6, 2.0)),
+])
+def test_section_1_rises_from_the_crossing_point_to_the_bracket_and_its_anchor(spans, expected):
+    assert Overlap(spans=spans).heights() == pytest.approx(expected)
+
+
+def test_sections_mirror_each_other_and_have_no_droppers_in_their_anchoring_spans():
+    cat = builtin_catenary("overlap-4span")
+    first, second = sections(cat)
+    p0 = cat.overlap.first_pole
+    assert first.catenary.spans[-1].dropper_positions == () and second.catenary.spans[0].dropper_positions == ()
+    assert second.offset == pytest.approx(cat.support_positions[p0])
+    np.testing.assert_allclose(first.catenary.support_heights[p0:], second.catenary.support_heights[4::-1])
+    assert first.catenary.messenger_heights[-1] == pytest.approx(8.2 - 5.3)
+    assert second.catenary.messenger_heights[0] == pytest.approx(8.2 - 5.3)
+    assert first.offset + first.catenary.length == pytest.approx(second.offset + 4 * 65.0)
+
+
+def test_shape_finding_puts_both_wires_at_the_overlap_heights():
+    cat = builtin_catenary("overlap-5span")
+    mesh, state = line_static(cat, 0.25, 1.0)
+    (x1, d1), (x2, d2) = mesh.contact_wires
+    poles = np.asarray(cat.support_positions)
+    p0 = cat.overlap.first_pole
+    for x, d, heights in ((x1, d1, (0.0, 0.0, 0.0, 0.231, 0.6, 2.0)), (x2, d2, (2.0, 0.6, 0.231, 0.0, 0.0, 0.0))):
+        at_poles = np.interp(poles[p0: p0 + 6], x, state.q[d])
+        np.testing.assert_allclose(at_poles, heights, atol=1e-9)
+    crossing = 0.5 * (poles[p0 + 2] + poles[p0 + 3])
+    dropper = np.argmin(np.abs(mesh.dropper_x - crossing))
+    assert mesh.dropper_x[dropper] == pytest.approx(crossing)
+    for x, d in mesh.contact_wires:  # both wires at h2 at the mid-span dropper of the crossing span
+        assert np.interp(crossing, x, state.q[d]) == pytest.approx(0.035, abs=2e-4)
+    assert np.all(state.dropper_tensions > 0.0)  # no slack dropper at rest
+
+
+def test_overlap_heights_are_read_from_a_model_file(tmp_path):
+    path = tmp_path / "low.toml"
+    path.write_text('[catenary]\nbase = "overlap-4span"\n\n[catenary.overlap]\nh1 = 0.1\nh2 = 0.02\n')
+    cat = toml_io.load(path).catenary
+    assert (cat.overlap.h1, cat.overlap.h2, cat.overlap.spans) == (0.1, 0.02, 4)
+
+
+@pytest.mark.parametrize("changes, field", [
+    ({"h1": 1.5}, "overlap.h1"), ({"h2": 0.7}, "overlap.h2"), ({"spans": 6}, "overlap.spans"),
+])
+def test_bad_overlap_geometry_names_the_field(changes, field):
+    with pytest.raises(InputError) as err:
+        Overlap(**changes)
+    assert err.value.field == field
+
+
+def test_an_overlap_line_counts_its_spans():
+    cat = builtin_catenary("overlap-4span")
+    with pytest.raises(InputError, match="spans"):
+        dataclasses.replace(cat, n_spans=cat.n_spans - 1)
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return simulate(builtin_catenary("overlap-4span"), pantograph(), SCENARIO)
+
+
+def test_double_contact_around_the_crossing_point_and_no_wrong_section(nominal):
+    cat = builtin_catenary("overlap-4span")
+    crossing = cat.support_positions[cat.overlap.first_pole + 2]
+    for p in nominal.pantographs:
+        assert 5.0 <= p.overlap.double_contact_m <= 30.0
+        both = np.all(p.force_per_wire > 0.0, axis=1)
+        assert abs(np.median(p.position[both]) - crossing) < 30.0
+        assert not p.overlap.wrong_section_contact
+        np.testing.assert_allclose(p.force_per_wire.sum(axis=1), p.force_raw, rtol=1e-12)
+
+
+def test_the_overlap_is_worse_than_the_central_spans_and_the_rear_pantograph_worse_than_the_front(nominal):
+    front, rear = (p.overlap.windows for p in nominal.pantographs)
+    assert front["overlap"].std > front["central"].std
+    for window in ("central", "overlap"):
+        assert rear[window].std > front[window].std
+
+
+def test_json_and_measures_carry_the_windows(nominal):
+    out = simulation_json(nominal)["pantographs"]
+    assert set(out[0]) >= {"windows", "double_contact_m", "wrong_section_contact", "std"}
+    assert set(out[0]["windows"]) == {"central", "overlap", "line"}
+    run = RunSummary.of(nominal)
+    assert select(run, "std", "leading", "overlap") == nominal.pantographs[0].overlap.windows["overlap"].std
+    assert select(run, "double_contact_m", "any", "line") == max(p.overlap.double_contact_m
+                                                                 for p in nominal.pantographs)
+    assert math.isclose(select(run, "std", "trailing", "analysis"), nominal.pantographs[1].stats.std)
+
+
+def test_windows_exist_only_on_overlap_lines():
+    from pcopt.results import ContactForceStats
+
+    stats = ContactForceStats(mean=1.0, std=1.0, stat_max=1.0, stat_min=1.0, max=1.0, min=1.0, contact_loss_pct=0.0)
+    with pytest.raises(InputError, match="overlap"):
+        select(RunSummary(speed=1.0, stats=(stats,), max_uplift=0.0), "std", "leading", "central")
+
+
+@pytest.mark.slow
+def test_lowering_h1_lowers_sigma_over_the_overlap_for_both_pantographs(nominal):
+    cat = builtin_catenary("overlap-4span")
+    low = simulate(dataclasses.replace(cat, overlap=dataclasses.replace(cat.overlap, h1=0.1)), pantograph(), SCENARIO)
+    for p_low, p_nom in zip(low.pantographs, nominal.pantographs):
+        assert p_low.overlap.windows["overlap"].std < p_nom.overlap.windows["overlap"].std
+
+
+@pytest.mark.slow
+def test_a_five_span_overlap_is_better_for_the_rear_pantograph(nominal):
+    five = simulate(builtin_catenary("overlap-5span"), pantograph(), SCENARIO)
+    assert five.pantographs[1].overlap.windows["overlap"].std < nominal.pantographs[1].overlap.windows["overlap"].std
