@@ -185,6 +185,7 @@ class Problem(ABC):
 BUILTIN_PROBLEMS = {
     "catenary_pantograph22": "pcopt.problems.catenary_pantograph22:CatenaryPantograph22",
     "model": "pcopt.problems.model_problem:ModelProblem",
+    "overlap_section9": "pcopt.problems.overlap_section9:OverlapSection9",
     "zdt1": "pcopt.problems.analytic:ZDT1",
     "bnh": "pcopt.problems.analytic:BNH",
     "rastrigin": "pcopt.problems.analytic:Rastrigin",

@@ -1,0 +1,45 @@
+"""The overlap study's nine-variable problem (problems/overlap_section9.py, issue 11 item 4)."""
+import pytest
+
+from pcopt.errors import InputError
+from pcopt.model import builtin_catenary
+from pcopt.problem import make_problem
+
+
+def test_the_nominal_design_is_the_built_in_line():
+    problem = make_problem("overlap_section9", {})
+    x = problem.reference_design()
+    assert x == pytest.approx((6.0, 15.48, 24.18, 0.0, 0.0, 0.0, 0.0, 0.6, 0.035))
+    cat, built_in = problem.design_catenary(x), builtin_catenary("overlap-4span")
+    assert cat.dropper_positions == pytest.approx(built_in.dropper_positions)
+    assert cat.presag == pytest.approx(built_in.presag)
+    assert (cat.overlap.h1, cat.overlap.h2) == (0.6, 0.035)
+    assert [v.name for v in problem.variables] == ["x1", "x2", "x3", "h_d1", "h_d2", "h_d3", "h_d4", "h1", "h2"]
+
+
+def test_a_design_sets_symmetric_spans_and_the_overlap_heights():
+    problem = make_problem("overlap_section9", {"objectives": "two"})
+    cat = problem.design_catenary((4.72, 15.85, 26.82, 0.0, 0.006, -0.004, 0.001, 0.12, 0.017))
+    assert cat.dropper_positions == pytest.approx((4.72, 15.85, 26.82, 32.5, 38.18, 49.15, 60.28))
+    assert cat.presag == pytest.approx((0.0, -0.006, 0.004, -0.001, 0.004, -0.006, 0.0))
+    assert (cat.overlap.h1, cat.overlap.h2) == (0.12, 0.017)
+    assert [o.name for o in problem.objectives] == ["sigma_c", "sigma_o"]
+
+
+@pytest.mark.parametrize("settings, field", [
+    ({"objectives": "three"}, "problem.objectives"), ({"catenary": "benchmark"}, "problem.catenary"),
+    ({"pantograph_index": 3}, "problem.pantograph_index"), ({"speed": 300}, "problem.speed"),
+])
+def test_bad_settings_name_the_field(settings, field):
+    with pytest.raises(InputError) as err:
+        make_problem("overlap_section9", settings)
+    assert err.value.field == field
+
+
+@pytest.mark.slow
+def test_the_nominal_design_is_feasible_and_its_overlap_term_dominates():
+    problem = make_problem("overlap_section9", {})
+    evaluation = problem.evaluate(problem.reference_design())
+    assert evaluation.constraints[:2] == (0.0, 0.0)
+    m = evaluation.metrics
+    assert evaluation.objectives[0] == pytest.approx(m["std_central_p1"] + 5 * m["std_overlap_p1"])
