@@ -54,6 +54,9 @@ class StaticShape:
     steady_arm_force: np.ndarray  # N, static vertical force carried by each steady arm
     dropper_top: np.ndarray | None = None  # m, height of each dropper's upper end (messenger or stitch wire)
     stitch_wires: tuple[tuple[np.ndarray, np.ndarray], ...] = ()  # (x, z) in m of each stitch wire
+    # overlap lines: (x, z) in m of every section's contact wire and messenger (x_contact etc. are section 1's)
+    section_contact_wires: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+    section_messengers: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
 
     @property
     def n_slack(self) -> int:
@@ -86,6 +89,7 @@ class OverlapContact:
     windows: dict[str, ContactForceStats]  # "central" (both sections), "overlap", "line"
     double_contact_m: float  # m run with raw force on both sections' wires
     wrong_section_contact: bool  # section 2's wire touched before the overlap spans or section 1's after them
+    window_ranges: dict[str, tuple[tuple[float, float], ...]] | None = None  # m, (start, end) stretches of each window
 
     def as_dict(self) -> dict:
         return {"windows": {k: v.as_dict() for k, v in self.windows.items()},

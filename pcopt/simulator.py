@@ -48,7 +48,17 @@ def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
                        dropper_x=mesh.dropper_x, dropper_lengths=state.dropper_lengths,
                        dropper_tensions=state.dropper_tensions, contact_height_at_droppers=state.q[dc],
                        support_x=mesh.support_x, steady_arm_force=state.steady_arm_force, dropper_top=state.q[dm],
-                       stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)))
+                       stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)),
+                       **({} if catenary.overlap is None else _section_wires(mesh, state)))
+
+
+def _section_wires(mesh, state: StaticState) -> dict:
+    """Every section's contact wire and messenger (x, z) of an overlap line (messenger nodes run
+    section after section, each section's in increasing x)."""
+    xm, dm = mesh.x_messenger, mesh.dof_messenger
+    cuts = np.flatnonzero(np.diff(xm) < 0.0) + 1
+    return {"section_contact_wires": tuple((x, state.q[d]) for x, d in mesh.contact_wires),
+            "section_messengers": tuple((x, state.q[d]) for x, d in zip(np.split(xm, cuts), np.split(dm, cuts)))}
 
 
 def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> StaticShape:
@@ -214,17 +224,18 @@ def _overlap_contact(catenary: Catenary, x: np.ndarray, raw: np.ndarray, filtere
                      per_wire: np.ndarray, step_m: float) -> OverlapContact:
     """Window statistics, double contact (m) and wrong-section contact of one pantograph on an overlap line."""
     ov, poles = catenary.overlap, np.asarray(catenary.support_positions)
-    windows = {}
+    windows, ranges_m = {}, {}
     for name, ranges in ov.windows().items():
         mask = np.zeros(len(x), dtype=bool)
         for lo, hi in ranges:
             mask |= (x >= poles[lo]) & (x <= poles[hi])
         windows[name] = metrics.contact_force_stats(raw, filtered, mask)
+        ranges_m[name] = tuple((float(poles[lo]), float(poles[hi])) for lo, hi in ranges)
     (first, last), = ov.windows()["overlap"]
     touching = per_wire > 0.0
     wrong = bool(np.any(touching[:, 1] & (x < poles[first])) or np.any(touching[:, 0] & (x > poles[last])))
     return OverlapContact(windows=windows, double_contact_m=float(np.count_nonzero(touching.all(axis=1)) * step_m),
-                          wrong_section_contact=wrong)
+                          wrong_section_contact=wrong, window_ranges=ranges_m)
 
 
 def _dropper_windows(keff: np.ndarray, dropper_dofs: np.ndarray, pad: int):

@@ -140,3 +140,28 @@ def test_lowering_h1_lowers_sigma_over_the_overlap_for_both_pantographs(nominal)
 def test_a_five_span_overlap_is_better_for_the_rear_pantograph(nominal):
     five = simulate(builtin_catenary("overlap-5span"), pantograph(), SCENARIO)
     assert five.pantographs[1].overlap.windows["overlap"].std < nominal.pantographs[1].overlap.windows["overlap"].std
+
+
+def test_the_force_plot_shows_each_wire_and_the_windows(nominal, tmp_path):
+    from pcopt.plots.force import plot_simulation
+
+    fig = plot_simulation(nominal, tmp_path / "force.png")
+    labels = [line.get_label() for line in fig.axes[0].get_lines()]
+    assert "on section 1's wire" in labels and "on section 2's wire" in labels
+    texts = [t.get_text() for t in fig.axes[1].texts]
+    assert any(t.startswith("overlap σ") for t in texts) and sum(t.startswith("central σ") for t in texts) == 2
+    assert (tmp_path / "force.png").stat().st_size > 0
+
+
+def test_the_catenary_plot_draws_both_sections_through_the_overlap(tmp_path):
+    from pcopt.plots.catenary import plot_catenary
+    from pcopt.simulator import static_shape
+
+    shape = static_shape(builtin_catenary("overlap-4span"))
+    assert len(shape.section_contact_wires) == 2 and len(shape.section_messengers) == 2
+    (x1, z1), (x2, z2) = shape.section_contact_wires
+    assert x1[-1] > x2[0]  # they run side by side through the overlap
+    assert z1[-1] == pytest.approx(2.0) and z2[0] == pytest.approx(2.0)  # up to the anchors
+    fig = plot_catenary(shape, tmp_path / "cat.png")
+    labels = [line.get_label() for line in fig.axes[0].get_lines()]
+    assert {"contact wire, section 1", "contact wire, section 2", "messenger, section 2"} <= set(labels)

@@ -19,7 +19,7 @@ def plot_catenary(shape: StaticShape, path: str | Path | None = None, *, span: i
     """Two panels: the whole line, and span ``span`` (1-based; default the central one) with the
     contact-wire height below its supports in mm at every dropper. Slack droppers are drawn in
     red. Returns the figure, saved to ``path`` if given."""
-    supports = np.asarray(shape.support_x, dtype=float)
+    supports = np.unique(np.asarray(shape.support_x, dtype=float))  # an overlap line lists shared poles twice
     n_spans = len(supports) - 1
     if n_spans < 1:
         raise ValueError("the static shape has fewer than two supports")
@@ -42,8 +42,14 @@ def plot_catenary(shape: StaticShape, path: str | Path | None = None, *, span: i
 
 
 def _draw_line(ax, shape: StaticShape, supports: np.ndarray) -> None:
-    ax.plot(shape.x_messenger, shape.z_messenger, color=MESSENGER_COLOUR, linewidth=1.0, label="messenger wire")
-    ax.plot(shape.x_contact, shape.z_contact, color=DESIGN_COLOUR, linewidth=1.0, label="contact wire")
+    if shape.section_contact_wires:  # an overlap line: each section's wires, the second dashed
+        for k, ((xm, zm), (xc, zc)) in enumerate(zip(shape.section_messengers, shape.section_contact_wires)):
+            style = "-" if k == 0 else "--"
+            ax.plot(xm, zm, color=MESSENGER_COLOUR, linewidth=1.0, linestyle=style, label=f"messenger, section {k + 1}")
+            ax.plot(xc, zc, color=DESIGN_COLOUR, linewidth=1.0, linestyle=style, label=f"contact wire, section {k + 1}")
+    else:
+        ax.plot(shape.x_messenger, shape.z_messenger, color=MESSENGER_COLOUR, linewidth=1.0, label="messenger wire")
+        ax.plot(shape.x_contact, shape.z_contact, color=DESIGN_COLOUR, linewidth=1.0, label="contact wire")
     for i, (x, z) in enumerate(shape.stitch_wires):
         ax.plot(x, z, color=MESSENGER_COLOUR, linewidth=0.8, linestyle="--", label=None if i else "stitch wires")
     top = shape.dropper_top if shape.dropper_top is not None else np.interp(shape.dropper_x, shape.x_messenger,

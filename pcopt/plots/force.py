@@ -65,6 +65,8 @@ def _force_figure(results: Mapping[str, SimulationResult], *, raw: bool):
             run = result.pantographs[p]
             if raw:
                 ax.plot(run.position, run.force_raw, color="0.75", linewidth=0.4, zorder=1, label="raw (unfiltered)")
+            if raw and run.force_per_wire is not None:
+                _wire_shares(ax, run)
             ax.plot(run.position, run.force_filtered, color=colour, linewidth=1.0, zorder=2,
                     label=run_label(label, result, p))
             ax.axhline(run.stats.mean, color=colour, linewidth=0.6, linestyle="--", zorder=1)
@@ -76,6 +78,27 @@ def _force_figure(results: Mapping[str, SimulationResult], *, raw: bool):
         mark_supports(ax, first.support_x, label_spans=p == 0)
     axes[-1].set_xlabel("pantograph position along the line (m)  -  dotted: supports, numbers: spans")
     return fig
+
+
+WIRE_COLOURS = ("#1b9e77", "#d95f02", "#7570b3")
+WINDOW_COLOURS = {"central": "#c6dbef", "overlap": "#fdd0a2"}
+
+
+def _wire_shares(ax, run) -> None:
+    """Each contact wire's raw force (an overlap line) and the named windows with their sigma."""
+    for w in range(run.force_per_wire.shape[1]):
+        touching = run.force_per_wire[:, w] > 0.0
+        force = np.where(touching, run.force_per_wire[:, w], np.nan)
+        ax.plot(run.position, force, color=WIRE_COLOURS[w % len(WIRE_COLOURS)], linewidth=0.6, zorder=1.5,
+                label=f"on section {w + 1}'s wire")
+    contact = run.overlap
+    if contact is None or contact.window_ranges is None:
+        return
+    for name, colour in WINDOW_COLOURS.items():
+        for a, b in contact.window_ranges[name]:
+            ax.axvspan(a, b, ymin=0.0, ymax=0.06, color=colour, zorder=0.5)
+            ax.text(0.5 * (a + b), 0.07, f"{name} σ {contact.windows[name].std:.1f} N", fontsize=6, ha="center",
+                    transform=ax.get_xaxis_transform(), color="0.3")
 
 
 def _position_limits(results: Mapping[str, SimulationResult]) -> tuple[float, float]:
