@@ -165,3 +165,10 @@ def test_the_catenary_plot_draws_both_sections_through_the_overlap(tmp_path):
     fig = plot_catenary(shape, tmp_path / "cat.png")
     labels = [line.get_label() for line in fig.axes[0].get_lines()]
     assert {"contact wire, section 1", "contact wire, section 2", "messenger, section 2"} <= set(labels)
+
+
+@pytest.mark.parametrize("name", ["overlap-4span", "overlap-5span"])
+def test_an_overlap_line_survives_a_model_file_round_trip(name):
+    from pcopt.model.toml_dump import dump
+
+    assert toml_io.loads(dump(catenary=builtin_catenary(name))).catenary == builtin_catenary(name)
