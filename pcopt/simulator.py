@@ -25,13 +25,17 @@ from .fem.initial import influence_pad, initial_state, pantograph_matrices
 from .fem.mesh import build_mesh
 from .fem.static import StaticState, dropper_lengths, equilibrium
 from .model import Catenary, Pantograph, Scenario
-from .results import Elasticity, PantographResult, QuasiStaticContact, SimulationResult, StaticShape
+from .results import Elasticity, OverlapContact, PantographResult, QuasiStaticContact, SimulationResult, StaticShape
 
 END_MARGIN_S = 0.3  # s of travel past the analysis section
 NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally stable, no numerical damping)
 
 
 def _static(catenary: Catenary, scenario: Scenario):
+    if catenary.overlap is not None:
+        from .fem.line import line_static
+
+        return line_static(catenary, scenario.element_length, scenario.messenger_element_length)
     mesh = build_mesh(catenary, scenario.element_length, scenario.messenger_element_length)
     return mesh, equilibrium(catenary, mesh, dropper_lengths(catenary, mesh))
 
@@ -44,7 +48,17 @@ def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
                        dropper_x=mesh.dropper_x, dropper_lengths=state.dropper_lengths,
                        dropper_tensions=state.dropper_tensions, contact_height_at_droppers=state.q[dc],
                        support_x=mesh.support_x, steady_arm_force=state.steady_arm_force, dropper_top=state.q[dm],
-                       stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)))
+                       stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)),
+                       **({} if catenary.overlap is None else _section_wires(mesh, state)))
+
+
+def _section_wires(mesh, state: StaticState) -> dict:
+    """Every section's contact wire and messenger (x, z) of an overlap line (messenger nodes run
+    section after section, each section's in increasing x)."""
+    xm, dm = mesh.x_messenger, mesh.dof_messenger
+    cuts = np.flatnonzero(np.diff(xm) < 0.0) + 1
+    return {"section_contact_wires": tuple((x, state.q[d]) for x, d in mesh.contact_wires),
+            "section_messengers": tuple((x, state.q[d]) for x, d in zip(np.split(xm, cuts), np.split(dm, cuts)))}
 
 
 def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> StaticShape:
@@ -72,8 +86,12 @@ def static_elasticity(catenary: Catenary, scenario: Scenario | None = None, *, s
 
 
 def analysis_section(catenary: Catenary, scenario: Scenario) -> tuple[float, float]:
-    """(start, end) in m of the scenario's analysis spans on ``catenary``."""
+    """(start, end) in m of the scenario's analysis spans on ``catenary`` (an overlap line by
+    default: its "line" window, the central spans of both sections and the overlap)."""
     first, last = scenario.spans_analysed(catenary.n_spans)
+    if catenary.overlap is not None and scenario.analysis_spans is None:
+        (lo, hi), = catenary.overlap.windows()["line"]
+        first, last = lo + 1, hi
     supports = catenary.support_positions
     return supports[first - 1], supports[last]
 
@@ -103,8 +121,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     if v >= c:
         raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
-    first, _ = scenario.spans_analysed(catenary.n_spans)
     section = analysis_section(catenary, scenario)
+    first = catenary.support_positions.index(section[0]) + 1
     x_start = 0.0  # the first support
     x_end = section[1] + END_MARGIN_S * v
     lead = (scenario.n_pantographs - 1) * scenario.pantograph_spacing
@@ -114,6 +132,9 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
         raise InputError(field="pantograph_spacing", reason=f"the leading pantograph would run off the "
                          f"{catenary.length:.0f} m line before the trailing one leaves the analysis section; "
                          "model more spans or reduce the spacing")
+    if catenary.overlap is not None and lead > section[0] - 0.5 * catenary.span_length + 1e-6:
+        raise InputError(field="overlap.run_in_spans", reason=f"the leading pantograph would start {lead:.0f} m along "
+                         f"the line, less than half a span before the windows at {section[0]:.0f} m; give more run-in spans")
     mesh, state = _static(catenary, scenario)
     asm = state.assembly
     a0 = 1.0 / (NEWMARK_BETA * dt * dt)
@@ -124,14 +145,19 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     pad = influence_pad(L, mesh)
     x0 = x_start + scenario.pantograph_spacing * np.arange(scenario.n_pantographs)[::-1]
     pan = pantograph_matrices(pantograph, v, a0, a1)
-    # head reference: static contact-wire height at a support, pressed in by the static uplift
+    # head reference: static contact-wire height at a support, pressed in by the static uplift (shared by the
+    # contact wires the head rests on there)
+    wires = mesh.contact_wires
+    n_start = sum(1 for x, _ in wires if x[0] <= x_start <= x[-1])
     z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]) \
-        + pantograph.static_uplift / scenario.contact_stiffness
-    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers)
+        + pantograph.static_uplift / (scenario.contact_stiffness * n_start)
+    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers,
+                         contact_wires=wires)
     Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_steps = int(math.ceil((x_end - x_start) / (v * dt)))
     n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
-    force = np.zeros((n_steps + 1, n_p))
+    n_w = len(wires)
+    force = np.zeros((n_steps + 1, n_p * n_w))  # per contact pair, pantograph-major (heads.every_wire_pairs)
     xs = np.zeros((n_steps + 1, n_p))
     force[0], xs[0] = init.force, x0
     dropper = np.zeros((n_steps + 1, n_d))
@@ -148,12 +174,16 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
     cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr, mc_indices=indices,
                              m_values=m_values, c_values=c_values, free=free, q_static=state.q,
-                             x_contact=mesh.x_contact, dof_contact=mesh.dof_contact, support_dofs=sup_dofs.copy(),
+                             x_contact=np.concatenate([x for x, _ in wires]),
+                             dof_contact=np.concatenate([d for _, d in wires]).astype(np.int64),
+                             wire_start=np.cumsum([0] + [len(x) for x, _ in wires]).astype(np.int64),
+                             support_dofs=sup_dofs.copy(),
                              pad=int(pad))
     drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
                     stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
                     response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
-    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1)
+    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1,
+                      n_wires=n_w)
     n_s = len(pantograph.stages)
     run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
                 stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
@@ -171,19 +201,41 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     t = np.arange(n_steps + 1) * dt
     results = []
     for p in range(n_p):
-        raw = force[:, p]
+        per_wire = force[:, p * n_w: (p + 1) * n_w]
+        raw = per_wire[:, 0].copy() if n_w == 1 else per_wire.sum(axis=1)
         filtered = metrics.lowpass(raw, dt, scenario.filter_cutoff)
         inside = (xs[:, p] >= section[0]) & (xs[:, p] <= section[1])
         results.append(PantographResult(time=t, position=xs[:, p].copy(), force_raw=raw.copy(),
                                         force_filtered=filtered, in_analysis=inside,
                                         stats=metrics.contact_force_stats(raw, filtered, inside),
-                                        stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy()))
+                                        stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy(),
+                                        force_per_wire=None if n_w == 1 else per_wire.copy(),
+                                        overlap=None if catenary.overlap is None else _overlap_contact(
+                                            catenary, xs[:, p], raw, filtered, per_wire, v * dt)))
     in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
     max_uplift = float(np.max(uplift[:, in_section]))
     return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x,
                             support_uplift=uplift, dropper_x=mesh.dropper_x, dropper_force=dropper,
                             analysis_section=section, max_uplift=max_uplift, static=_shape(catenary, mesh, state),
                             wave=metrics.wave_indicators(catenary, v), wall_s=time.perf_counter() - start)
+
+
+def _overlap_contact(catenary: Catenary, x: np.ndarray, raw: np.ndarray, filtered: np.ndarray,
+                     per_wire: np.ndarray, step_m: float) -> OverlapContact:
+    """Window statistics, double contact (m) and wrong-section contact of one pantograph on an overlap line."""
+    ov, poles = catenary.overlap, np.asarray(catenary.support_positions)
+    windows, ranges_m = {}, {}
+    for name, ranges in ov.windows().items():
+        mask = np.zeros(len(x), dtype=bool)
+        for lo, hi in ranges:
+            mask |= (x >= poles[lo]) & (x <= poles[hi])
+        windows[name] = metrics.contact_force_stats(raw, filtered, mask)
+        ranges_m[name] = tuple((float(poles[lo]), float(poles[hi])) for lo, hi in ranges)
+    (first, last), = ov.windows()["overlap"]
+    touching = per_wire > 0.0
+    wrong = bool(np.any(touching[:, 1] & (x < poles[first])) or np.any(touching[:, 0] & (x > poles[last])))
+    return OverlapContact(windows=windows, double_contact_m=float(np.count_nonzero(touching.all(axis=1)) * step_m),
+                          wrong_section_contact=wrong, window_ranges=ranges_m)
 
 
 def _dropper_windows(keff: np.ndarray, dropper_dofs: np.ndarray, pad: int):
