@@ -153,7 +153,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
                     stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
                     response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
-    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1)
+    pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1,
+                      base=_base_motion(scenario, pantograph, x0, n_steps))
     n_s = len(pantograph.stages)
     run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
                 stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
@@ -184,6 +185,18 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                             support_uplift=uplift, dropper_x=mesh.dropper_x, dropper_force=dropper,
                             analysis_section=section, max_uplift=max_uplift, static=_shape(catenary, mesh, state),
                             wave=metrics.wave_indicators(catenary, v), wall_s=time.perf_counter() - start)
+
+
+def _base_motion(scenario: Scenario, pantograph: Pantograph, x0: np.ndarray, n_steps: int) -> np.ndarray | None:
+    """The kernels' base-motion rows (see :class:`bundles.Pantographs`), None without excitation."""
+    if scenario.excitation is None:
+        return None
+    from .excitation import base_motion
+
+    zb, vb = base_motion(scenario.excitation, lateral_offset=pantograph.lateral_offset, x0=x0,
+                         speed=scenario.speed, dt=scenario.dt, n_steps=n_steps)
+    first = pantograph.stages[0]
+    return np.stack([first.stiffness * zb + first.damping * vb, zb, vb], axis=-1)
 
 
 def _dropper_windows(keff: np.ndarray, dropper_dofs: np.ndarray, pad: int):

@@ -49,14 +49,17 @@ def _small_matvec(A, x):
 
 
 @njit(cache=True)
-def _pantograph_predictor(pans, scheme, state, p, y_lin, pred):
-    """Fill ``y_lin`` with pantograph p's linear predictor; its link travel and rate if the chain is non-linear."""
+def _pantograph_predictor(pans, scheme, state, p, y_lin, pred, row):
+    """Fill ``y_lin`` with pantograph p's linear predictor at output ``row``; its link travel and rate
+    if the chain is non-linear. A moving base (pans.excited) pulls the first stage by k1 z_b + c1 dz_b/dt."""
     a0, a1, a2, dt = scheme.a0, scheme.a1, scheme.a2, scheme.dt
     y, yv, ya = state.y[p], state.yv[p], state.ya[p]
     rp = pans.force + _small_matvec(pans.M, a0 * y + a2 * yv + ya) + _small_matvec(pans.C, a1 * y + yv)
+    if pans.excited:
+        rp[0] += pans.base[p, row, 0]
     y_lin[:] = _small_matvec(pans.Kinv, rp)
     if pans.nonlinear:
-        below_y, below_v = 0.0, 0.0
+        below_y, below_v = (pans.base[p, row, 1], pans.base[p, row, 2]) if pans.excited else (0.0, 0.0)
         for i in range(len(y)):
             an = a0 * (y_lin[i] - y[i]) - a2 * yv[i] - ya[i]
             vi = yv[i] + 0.5 * dt * (ya[i] + an)
@@ -82,7 +85,7 @@ def _pantograph_update(pans, scheme, state, corr, p, y_lin, out, row):
     yv += 0.5 * dt * (ya + an)
     ya[:] = an
     y[:] = y_new
-    below = 0.0
+    below = pans.base[p, row, 1] if pans.excited else 0.0
     for i in range(len(y_new)):
         out.stage_travel[row, p, i] = y_new[i] - below
         out.stop_force[row, p, i] = corr.stop[p, i]
@@ -140,7 +143,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
             g, N = contact_shape(x_nodes, xp, dof_contact)
             gs[p] = g
             Ns[p] = N
-            _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred)
+            _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred, step + 1)
             lo = max(0, g[0] - pad)
             hi = min(n - 1, g[3] + pad)
             if g[0] != win_lo[p]:  # a new element: factorise its window once
@@ -208,7 +211,7 @@ def advance_free_pantographs(scheme, pans, state, out, n_steps):
     state.active[:] = False
     for step in range(n_steps):
         for p in range(n_p):
-            _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred)
+            _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred, step + 1)
         if not solve_active_set(pred, pans, drop, state, corr):
             return step + 1
         for p in range(n_p):

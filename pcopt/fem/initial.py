@@ -37,8 +37,11 @@ class PantographMatrices:
     nonlinear: bool  # any stop or direction-dependent damper
 
     def bundle(self, *, x0: np.ndarray, speed: float, z_ref: float, k_contact: float,
-               rate_per_travel: float) -> Pantographs:
-        """The kernels' view of ``len(x0)`` such pantographs (see :class:`bundles.Pantographs`)."""
+               rate_per_travel: float, base: np.ndarray | None = None) -> Pantographs:
+        """The kernels' view of ``len(x0)`` such pantographs (see :class:`bundles.Pantographs`);
+        ``base`` the (n_p, n_steps + 1, 3) prescribed base motion, or None for a fixed roof."""
+        excited = base is not None
+        base = np.zeros((len(x0), 0, 3)) if base is None else np.ascontiguousarray(base, dtype=float)
         return Pantographs(Kinv=self.Kinv, M=self.M, C=self.C, force=self.force, x0=np.asarray(x0, float),
                            speed=float(speed), z_ref=float(z_ref), k_contact=float(k_contact),
                            stage_response=self.stage_response, stage_compliance=self.stage_compliance,
@@ -46,7 +49,8 @@ class PantographMatrices:
                            clearance_down=self.clearance_down, stop_stiffness=self.stop_stiffness,
                            extra_damping_extension=self.extra_damping_extension,
                            extra_damping_compression=self.extra_damping_compression,
-                           rate_per_travel=float(rate_per_travel), nonlinear=self.nonlinear)
+                           rate_per_travel=float(rate_per_travel), nonlinear=self.nonlinear,
+                           base=base, excited=excited)
 
 
 def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: float) -> PantographMatrices:

@@ -145,9 +145,62 @@ def simple_400_catenary() -> Catenary:
     return _hs400("simple-400", None)
 
 
+# Electrified-road study (physics.md 6, its Table 4): 50 m spans, droppers 5, 8, 8, 8, 8, 8, 5 m apart,
+# system height 1.6 m, contact wire 1.35 kg/m 20 kN 151 mm^2, messenger 1.07 kg/m 16 kN 147 mm^2, both
+# E 120 GPa, droppers 0.089 kg/m E 105 GPa. Every other value is an assumption (beside it).
+EROAD_DROPPERS = (5.0, 13.0, 21.0, 29.0, 37.0, 45.0)  # m from the span start (source spacings)
+BRONZE_DENSITY = 8900.0  # kg/m^3, assumption (CuSn / CuAg wire): turns the droppers' mass per length into an area
+
+
+def _round_wire_bending(area_m2: float, modulus: float) -> float:
+    """EI of a solid round section of ``area_m2`` (I = A^2 / (4 pi)), N m^2."""
+    return modulus * area_m2 * area_m2 / (4.0 * 3.141592653589793)
+
+
+def eroad_50m_catenary() -> Catenary:
+    """The electrified-road study's catenary: 10 spans of 50 m, one contact wire (one of the two poles)."""
+    return Catenary(
+        name="eroad-50m",
+        span_length=50.0,
+        n_spans=10,  # assumption: as the EN 50318 model, analysis on the central two spans
+        encumbrance=1.6,  # source: system height
+        dropper_positions=EROAD_DROPPERS,
+        presag=(0.0,) * len(EROAD_DROPPERS),  # assumption: a level contact wire (no pre-sag published)
+        # source: 1.35 kg/m, 20 kN, 151 mm^2, E 120 GPa; EI of a solid round section (assumption)
+        contact_wire=Wire(mass_per_length=1.35, tension=20e3, bending_stiffness=_round_wire_bending(151e-6, 120e9)),
+        # source: 1.07 kg/m, 16 kN, 147 mm^2, E 120 GPa; EI as the benchmark's stranded messenger (assumption)
+        messenger_wire=Wire(mass_per_length=1.07, tension=16e3, bending_stiffness=131.7),
+        # source: E 105 GPa, 0.089 kg/m; area 0.089 / BRONZE_DENSITY = 10.0 mm^2 (assumption: bronze)
+        dropper_axial_stiffness=105e9 * 0.089 / BRONZE_DENSITY,
+        dropper_mass_per_length=0.089,
+        clamp_mass_contact=0.165,  # assumption: clamps, steady arms and supports as the benchmark's
+        clamp_mass_messenger=0.195,
+        steady_arm_stiffness=2673.58,
+        steady_arm_mass=1.0,
+        messenger_support_stiffness=500e3,
+        damping=RAYLEIGH_2002,  # assumption: the 2002 reference damping
+    )
+
+
+def eroad_chain_pantograph() -> Pantograph:
+    """The electrified-road study's equivalent parameters as a one-head chain (lower / upper / head),
+    80 N static force: the stand-in for its dual-head pantograph on one wire."""
+    return Pantograph(
+        name="eroad-chain",
+        stages=(
+            PantographStage(name="lower", mass=5.9, stiffness=74.0, damping=67.41),  # source (m3, k3, c3)
+            PantographStage(name="upper", mass=8.22, stiffness=13181.0, damping=11.9),  # source (m2, k2, c2)
+            PantographStage(name="head", mass=7.94, stiffness=6650.0, damping=85.31),  # source (m1, k1, c1)
+        ),
+        static_uplift=80.0,  # source: the study's 80 N static force
+    )
+
+
 CATENARIES = {"en50318-2002": en50318_2002_catenary, "benchmark": benchmark_catenary,
-              "stitched-400": stitched_400_catenary, "simple-400": simple_400_catenary}
-PANTOGRAPHS = {"en50318-2002": en50318_2002_pantograph, "benchmark": benchmark_pantograph}
+              "stitched-400": stitched_400_catenary, "simple-400": simple_400_catenary,
+              "eroad-50m": eroad_50m_catenary}
+PANTOGRAPHS = {"en50318-2002": en50318_2002_pantograph, "benchmark": benchmark_pantograph,
+               "eroad-chain": eroad_chain_pantograph}
 
 
 def builtin_catenary(name: str) -> Catenary:

@@ -83,8 +83,11 @@ class Pantograph:
     stages: tuple[PantographStage, ...]
     static_uplift: float  # N
     aero_coefficient: float = 0.0  # N / (m/s)^2
+    lateral_offset: float = 0.0  # m, head's lateral position from the base's roll axis (+ left); sees z + alpha y
 
     def __post_init__(self) -> None:
+        require(_number(self.lateral_offset) and abs(self.lateral_offset) <= 5.0, field="lateral_offset",
+                reason=f"must be a finite number of m within [-5, 5] (got {self.lateral_offset!r})")
         require(len(self.stages) >= 1, field="stages", reason="at least one mass is needed")
         names = [s.name for s in self.stages]
         require(len(set(names)) == len(names), field="stages", reason=f"stage names repeat: {names}")

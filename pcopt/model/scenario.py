@@ -5,6 +5,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import require
+from ..excitation import Excitation
 
 KMH = 1.0 / 3.6  # m/s per km/h
 
@@ -22,6 +23,7 @@ class Scenario:
     filter_cutoff: float = 20.0  # Hz, zero-phase low-pass before statistics
     analysis_spans: tuple[int, int] | None = None  # 1-based inclusive; None: the central two (one if odd)
     contact_stiffness: float = 50e3  # N/m, penalty
+    excitation: Excitation | None = None  # prescribed base motion (pcopt.excitation); None: a fixed roof
 
     def __post_init__(self) -> None:
         require(isinstance(self.speed, (int, float)) and math.isfinite(self.speed) and self.speed > 0,
@@ -39,6 +41,8 @@ class Scenario:
                 reason=f"must be > 0 Hz (got {self.filter_cutoff})")
         require(math.isfinite(self.contact_stiffness) and self.contact_stiffness > 0, field="contact_stiffness",
                 reason=f"must be > 0 N/m (got {self.contact_stiffness})")
+        require(self.excitation is None or isinstance(self.excitation, Excitation), field="excitation",
+                reason=f"must be an Excitation (parse one with pcopt.excitation.parse_excitation; got {self.excitation!r})")
         if self.analysis_spans is not None:
             first, last = self.analysis_spans
             require(isinstance(first, int) and isinstance(last, int) and 1 <= first <= last, field="analysis_spans",
@@ -57,6 +61,8 @@ class Scenario:
 
     def spans_analysed(self, n_spans: int) -> tuple[int, int]:
         """The analysis spans (1-based, inclusive) for a catenary of ``n_spans``."""
+        require(self.excitation is None or isinstance(self.excitation, Excitation), field="excitation",
+                reason=f"must be an Excitation (parse one with pcopt.excitation.parse_excitation; got {self.excitation!r})")
         if self.analysis_spans is not None:
             first, last = self.analysis_spans
             require(last <= n_spans, field="analysis_spans", reason=f"span {last} does not exist (the catenary has {n_spans})")

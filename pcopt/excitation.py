@@ -1,0 +1,226 @@
+"""Base excitation: a prescribed vertical motion z and roll α of the pantograph's base (the roof
+of a road vehicle), read from a CSV or generated from an ISO 8608 road class.
+
+Spec strings (CLI ``--excitation``, ``[scenario] excitation = ...``): a CSV path, or
+``iso8608:<class>:<seed>`` with class A–E and a whole-number seed.
+
+* CSV: a first column ``time_s`` (the same history for every pantograph) or ``position_m``
+  (line coordinate x, m: each pantograph samples it where it is), then ``z_m`` (m, up) and
+  ``alpha_rad`` (rad, positive raises the left side, +y). Lines starting with ``#`` are comments.
+* ISO 8608: two independent wheel-track profiles with the class's displacement PSD
+  G_d(n) = G_d(n0) (n / n0)^-2, n0 = 0.1 cycles/m, drive the roll-plane vehicle of
+  :class:`RollPlaneVehicle` at the scenario's speed; its body heave and roll are the base motion.
+
+The base of a pantograph whose head sits at lateral offset y moves by z_b = z + α y (taken
+relative to its value at the start of the run: the static start is the pantograph at rest on its
+base's reference height); it enters the chain as the roof end of the first stage's spring and
+damper, k1 z_b + c1 ż_b on the first stage. ż_b is the derivative of a cubic spline through the
+series.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+# ISO 8608 road classes: G_d(n0) at n0 = 0.1 cycles/m, the geometric mean of each class, m^3
+# (class limits a factor 2 either side: A < 32e-6, B 32-128e-6, C 128-512e-6, D 512-2048e-6, E 2048-8192e-6).
+ISO8608_GD_N0 = {"A": 16e-6, "B": 64e-6, "C": 256e-6, "D": 1024e-6, "E": 4096e-6}
+ISO8608_N0 = 0.1  # cycles/m, reference spatial frequency
+ISO8608_WAVINESS = 2.0  # w, the PSD slope on log-log axes is -w
+ROAD_BAND = (0.01, 10.0)  # cycles/m: ISO 8608's suggested on-road limits (0.01 lower, 10 upper, tyre enveloping)
+ROAD_DX = 0.05  # m, profile sample spacing (Nyquist 10 cycles/m)
+CSV_COLUMNS = (("time_s", "position_m"), "z_m", "alpha_rad")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RollPlaneVehicle:
+    """Half-vehicle in the roll plane: a sprung body (heave z, roll α) on two suspensions at ±b,
+    each on an unsprung mass and a tyre that follows its own wheel track. Values per side are
+    assumptions for a loaded two-axle heavy truck, one axle's share (Cebon, *Handbook of
+    Vehicle–Road Interaction*, 1999, gives body bounce 1.5–2.5 Hz, wheel hop ~10 Hz, track
+    ~2 m for such vehicles; the numbers below are chosen inside those ranges)."""
+
+    sprung_mass: float = 4500.0  # kg, assumption: half of a ~9 t sprung load
+    roll_inertia: float = 2900.0  # kg m^2, assumption: sprung_mass x (0.8 m radius of gyration)^2
+    half_track: float = 0.9  # m, b, assumption: 1.8 m between the wheel-track centres
+    suspension_stiffness: float = 300e3  # N/m per side, assumption: body bounce 1.8 Hz
+    suspension_damping: float = 15e3  # N s/m per side, assumption: body damping ratio ~0.3
+    unsprung_mass: float = 500.0  # kg per side, assumption: a 1 t axle with wheels
+    tyre_stiffness: float = 1.8e6  # N/m per side, assumption: twin tyres, wheel hop ~10 Hz
+    lead_in: float = 200.0  # m of road driven before the run, so the vehicle's start transient has died out
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, K, F) of q = [z, α, z_uL, z_uR]: M q'' + C q' + K q = F [r_L, r_R]."""
+        b, ks, cs, kt = self.half_track, self.suspension_stiffness, self.suspension_damping, self.tyre_stiffness
+        M = np.diag([self.sprung_mass, self.roll_inertia, self.unsprung_mass, self.unsprung_mass])
+        # suspension i stretches by z + s_i b α - z_ui, s_L = +1, s_R = -1
+        S = np.array([[1.0, b, -1.0, 0.0], [1.0, -b, 0.0, -1.0]])
+        K = ks * S.T @ S + np.diag([0.0, 0.0, kt, kt])
+        C = cs * S.T @ S
+        F = np.array([[0.0, 0.0], [0.0, 0.0], [kt, 0.0], [0.0, kt]])
+        return M, C, K, F
+
+    def respond(self, x: np.ndarray, road_left: np.ndarray, road_right: np.ndarray,
+                speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """Body heave z (m) and roll α (rad) at positions ``x`` (m, uniform) driven at ``speed`` (m/s)."""
+        from scipy.signal import StateSpace, lsim
+
+        M, C, K, F = self.matrices()
+        Minv = np.linalg.inv(M)
+        A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Minv @ K, -Minv @ C]])
+        B = np.vstack([np.zeros((4, 2)), Minv @ F])
+        out = np.zeros((2, 8))
+        out[0, 0] = out[1, 1] = 1.0
+        t = (x - x[0]) / speed
+        _, y, _ = lsim(StateSpace(A, B, out, np.zeros((2, 2))), np.column_stack([road_left, road_right]), t)
+        return y[:, 0], y[:, 1]
+
+
+def road_profile(road_class: str, seed: int, length: float, *, track: int = 0,
+                 dx: float = ROAD_DX) -> np.ndarray:
+    """A seeded realisation of an ISO 8608 class profile (m) at ``dx`` spacing over ``length`` m.
+
+    Gaussian Fourier coefficients with E|c_k|^2 matching the one-sided PSD G_d(n) over
+    :data:`ROAD_BAND`, zero outside; ``track`` picks an independent stream of the same seed.
+    """
+    n = int(math.ceil(length / dx)) + 1
+    freqs = np.fft.rfftfreq(n, dx)
+    psd = np.zeros_like(freqs)
+    band = (freqs >= ROAD_BAND[0]) & (freqs <= ROAD_BAND[1])
+    psd[band] = ISO8608_GD_N0[road_class] * (freqs[band] / ISO8608_N0) ** -ISO8608_WAVINESS
+    rng = np.random.default_rng([int(seed), int(track)])
+    # one-sided PSD G: a bin's cosine 2|c_k| cos(2 pi n_k x + phi) has variance 2 E|c_k|^2 = G dn
+    dn = 1.0 / (n * dx)
+    coeff = (rng.standard_normal(len(freqs)) + 1j * rng.standard_normal(len(freqs))) * np.sqrt(psd * dn / 4.0)
+    return np.fft.irfft(coeff * n, n)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Excitation:
+    """A base-excitation source: ``csv`` (``path``) or ``iso8608`` (``road_class`` A–E, ``seed``)."""
+
+    kind: str  # "csv" or "iso8608"
+    path: str | None = None
+    road_class: str | None = None
+    seed: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind == "csv":
+            if not isinstance(self.path, str) or not self.path:
+                raise InputError(field="excitation", reason="a CSV excitation needs a file path")
+        elif self.kind == "iso8608":
+            if self.road_class not in ISO8608_GD_N0:
+                raise InputError(field="excitation", reason=f"ISO 8608 class must be one of "
+                                 f"{', '.join(ISO8608_GD_N0)} (got {self.road_class!r})")
+            if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+                raise InputError(field="excitation", reason=f"the seed must be a whole number >= 0 (got {self.seed!r})")
+        else:
+            raise InputError(field="excitation", reason=f"kind must be 'csv' or 'iso8608' (got {self.kind!r})")
+
+    @property
+    def spec(self) -> str:
+        """The spec string this excitation is parsed from."""
+        return self.path if self.kind == "csv" else f"iso8608:{self.road_class}:{self.seed}"
+
+
+def parse_excitation(text, *, field: str = "excitation", source: str | None = None,
+                     check_file: bool = True) -> Excitation:
+    """An :class:`Excitation` from a spec string; ``check_file`` reads a CSV now to report it early."""
+    if not isinstance(text, str) or not text.strip():
+        raise InputError(field=field, source=source, reason=f"expected a CSV path or iso8608:CLASS:SEED (got {text!r})")
+    text = text.strip()
+    if text.lower().startswith("iso8608"):
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise InputError(field=field, source=source, reason=f"expected iso8608:CLASS:SEED, e.g. iso8608:C:1 (got {text!r})")
+        road_class, seed = parts[1].strip().upper(), parts[2].strip()
+        if not seed.isdigit():
+            raise InputError(field=field, source=source, reason=f"the seed must be a whole number >= 0 (got {seed!r})")
+        try:
+            return Excitation(kind="iso8608", road_class=road_class, seed=int(seed))
+        except InputError as exc:
+            raise InputError(field=field, source=source, reason=exc.reason) from None
+    excitation = Excitation(kind="csv", path=text)
+    if check_file:
+        read_csv(text, field=field)
+    return excitation
+
+
+def read_csv(path: str, *, field: str = "excitation") -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
+    """(axis, s, z, α) of a base-motion CSV: axis ``time_s`` or ``position_m``, s increasing."""
+    try:
+        lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(field=field, source=path, reason=f"cannot be read ({exc.__class__.__name__}: {exc})") from None
+    if not lines:
+        raise InputError(field=field, source=path, reason="no header line (expected time_s or position_m, z_m, alpha_rad)")
+    header = [h.strip() for h in lines[0].split(",")]
+    if len(header) != 3 or header[0] not in CSV_COLUMNS[0] or header[1:] != list(CSV_COLUMNS[1:]):
+        raise InputError(field=field, source=path,
+                         reason=f"header must be 'time_s,z_m,alpha_rad' or 'position_m,z_m,alpha_rad' (got {lines[0]!r})")
+    rows = []
+    for number, line in enumerate(lines[1:], start=2):
+        try:
+            values = [float(v) for v in line.split(",")]
+        except ValueError:
+            values = []
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise InputError(field=f"{field} (data line {number})", source=path,
+                             reason=f"expected three finite numbers (got {line!r})")
+        rows.append(values)
+    data = np.array(rows).reshape(-1, 3)
+    if len(data) < 2 or np.any(np.diff(data[:, 0]) <= 0):
+        raise InputError(field=f"{field}.{header[0]}", source=path, reason="needs at least two rows, strictly increasing")
+    return header[0], data[:, 0], data[:, 1], data[:, 2]
+
+
+def write_csv(path: str | Path, axis: str, s: np.ndarray, z: np.ndarray, alpha: np.ndarray,
+              comments: tuple[str, ...] = ()) -> None:
+    """Write a base-motion CSV that :func:`read_csv` reads back (repr-exact floats)."""
+    out = [f"# {c}" for c in comments] + [f"{axis},z_m,alpha_rad"]
+    out += [f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in zip(s, z, alpha)]
+    Path(path).write_text("\n".join(out) + "\n", encoding="utf-8")
+
+
+def iso8608_motion(road_class: str, seed: int, *, speed: float, x_start: float, x_end: float,
+                   vehicle: RollPlaneVehicle = RollPlaneVehicle()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, z, α) of the vehicle body driven over two independent tracks of class ``road_class``
+    at ``speed`` m/s, on the line from ``x_start`` to ``x_end`` (m)."""
+    length = x_end - x_start + vehicle.lead_in
+    left = road_profile(road_class, seed, length, track=0)
+    right = road_profile(road_class, seed, length, track=1)
+    x = x_start - vehicle.lead_in + ROAD_DX * np.arange(len(left))
+    z, alpha = vehicle.respond(x, left, right, speed)
+    keep = x >= x_start - ROAD_DX
+    return x[keep], z[keep], alpha[keep]
+
+
+def base_motion(excitation: Excitation, *, lateral_offset: float, x0: np.ndarray, speed: float, dt: float,
+                n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(z_b, ż_b) of each pantograph's base at rows k = 0..n_steps (t = k dt), each (n_p, n_steps + 1),
+    relative to the start of the run."""
+    from scipy.interpolate import CubicSpline
+
+    t = np.arange(n_steps + 1) * dt
+    x_run = np.asarray(x0, float)[:, None] + speed * t[None, :]
+    if excitation.kind == "csv":
+        axis, s, z, alpha = read_csv(excitation.path)
+    else:
+        axis = "position_m"
+        s, z, alpha = iso8608_motion(excitation.road_class, excitation.seed, speed=speed,
+                                     x_start=float(x_run.min()), x_end=float(x_run.max()) + ROAD_DX)
+    where = np.broadcast_to(t, x_run.shape) if axis == "time_s" else x_run
+    rate = 1.0 if axis == "time_s" else speed  # ds/dt
+    if where.min() < s[0] - 1e-9 or where.max() > s[-1] + 1e-9:
+        unit = "s" if axis == "time_s" else "m"
+        raise InputError(field="excitation", source=excitation.spec if excitation.kind == "csv" else None,
+                         reason=f"{axis} covers {s[0]:g}-{s[-1]:g} {unit}, the run needs "
+                                f"{where.min():g}-{where.max():g} {unit}")
+    spline = CubicSpline(s, z + lateral_offset * alpha)
+    zb = spline(where)
+    return zb - zb[:, :1], rate * spline(where, 1)
