@@ -11,11 +11,12 @@ Spec strings (CLI ``--excitation``, ``[scenario] excitation = ...``): a CSV path
   G_d(n) = G_d(n0) (n / n0)^-2, n0 = 0.1 cycles/m, drive the roll-plane vehicle of
   :class:`RollPlaneVehicle` at the scenario's speed; its body heave and roll are the base motion.
 
-The base of a pantograph whose head sits at lateral offset y moves by z_b = z + α y (taken
-relative to its value at the start of the run: the static start is the pantograph at rest on its
-base's reference height); it enters the chain as the roof end of the first stage's spring and
-damper, k1 z_b + c1 ż_b on the first stage. ż_b is the derivative of a cubic spline through the
-series.
+z is the base's displacement from the height at which the pantograph presses its static uplift
+(a generated road has zero mean over its block). The base of a pantograph whose head sits at
+lateral offset y moves by z_b = z + α y; it enters the chain as the roof end of the first
+stage's spring and damper, k1 z_b + c1 ż_b on the first stage, and the static start has the
+chain on its base at z_b(0) (at rest: the start transient dies out in the run-in). ż_b is the
+derivative of a cubic spline through the series.
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ ISO8608_N0 = 0.1  # cycles/m, reference spatial frequency
 ISO8608_WAVINESS = 2.0  # w, the PSD slope on log-log axes is -w
 ROAD_BAND = (0.01, 10.0)  # cycles/m: ISO 8608's suggested on-road limits (0.01 lower, 10 upper, tyre enveloping)
 ROAD_DX = 0.05  # m, profile sample spacing (Nyquist 10 cycles/m)
+ROAD_BLOCK = 1000.0  # m, roads are generated in whole blocks (so a seed's road does not depend on the run length)
 CSV_COLUMNS = (("time_s", "position_m"), "z_m", "alpha_rad")
 
 
@@ -155,8 +157,10 @@ def read_csv(path: str, *, field: str = "excitation") -> tuple[str, np.ndarray, 
     """(axis, s, z, α) of a base-motion CSV: axis ``time_s`` or ``position_m``, s increasing."""
     try:
         lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")]
+    except FileNotFoundError:
+        raise InputError(field=field, source=path, reason="file not found") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(field=field, source=path, reason=f"cannot be read ({exc.__class__.__name__}: {exc})") from None
+        raise InputError(field=field, source=path, reason=f"cannot be read ({exc})") from None
     if not lines:
         raise InputError(field=field, source=path, reason="no header line (expected time_s or position_m, z_m, alpha_rad)")
     header = [h.strip() for h in lines[0].split(",")]
@@ -191,36 +195,70 @@ def iso8608_motion(road_class: str, seed: int, *, speed: float, x_start: float, 
                    vehicle: RollPlaneVehicle = RollPlaneVehicle()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(x, z, α) of the vehicle body driven over two independent tracks of class ``road_class``
     at ``speed`` m/s, on the line from ``x_start`` to ``x_end`` (m)."""
-    length = x_end - x_start + vehicle.lead_in
+    # whole kilometres of road from ``x_start - lead_in``: a seed is one road for every run that fits in it
+    length = ROAD_BLOCK * math.ceil((x_end - x_start + vehicle.lead_in) / ROAD_BLOCK)
     left = road_profile(road_class, seed, length, track=0)
     right = road_profile(road_class, seed, length, track=1)
     x = x_start - vehicle.lead_in + ROAD_DX * np.arange(len(left))
     z, alpha = vehicle.respond(x, left, right, speed)
-    keep = x >= x_start - ROAD_DX
+    keep = (x >= x_start - ROAD_DX) & (x <= x_end + ROAD_DX)
     return x[keep], z[keep], alpha[keep]
+
+
+def motion_series(excitation: Excitation, *, speed: float, x_start: float,
+                  x_end: float) -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
+    """(axis, s, z, α) of ``excitation`` for a run whose pantographs cover ``x_start``-``x_end`` m."""
+    if excitation.kind == "csv":
+        return read_csv(excitation.path)
+    x, z, alpha = iso8608_motion(excitation.road_class, excitation.seed, speed=speed, x_start=x_start,
+                                 x_end=x_end + ROAD_DX)
+    return "position_m", x, z, alpha
 
 
 def base_motion(excitation: Excitation, *, lateral_offset: float, x0: np.ndarray, speed: float, dt: float,
                 n_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """(z_b, ż_b) of each pantograph's base at rows k = 0..n_steps (t = k dt), each (n_p, n_steps + 1),
-    relative to the start of the run."""
+    """(z_b, ż_b) of each pantograph's base at rows k = 0..n_steps (t = k dt), each (n_p, n_steps + 1)."""
     from scipy.interpolate import CubicSpline
 
     t = np.arange(n_steps + 1) * dt
     x_run = np.asarray(x0, float)[:, None] + speed * t[None, :]
-    if excitation.kind == "csv":
-        axis, s, z, alpha = read_csv(excitation.path)
-    else:
-        axis = "position_m"
-        s, z, alpha = iso8608_motion(excitation.road_class, excitation.seed, speed=speed,
-                                     x_start=float(x_run.min()), x_end=float(x_run.max()) + ROAD_DX)
+    axis, s, z, alpha = motion_series(excitation, speed=speed, x_start=float(x_run.min()), x_end=float(x_run.max()))
     where = np.broadcast_to(t, x_run.shape) if axis == "time_s" else x_run
     rate = 1.0 if axis == "time_s" else speed  # ds/dt
     if where.min() < s[0] - 1e-9 or where.max() > s[-1] + 1e-9:
         unit = "s" if axis == "time_s" else "m"
-        raise InputError(field="excitation", source=excitation.spec if excitation.kind == "csv" else None,
-                         reason=f"{axis} covers {s[0]:g}-{s[-1]:g} {unit}, the run needs "
-                                f"{where.min():g}-{where.max():g} {unit}")
+        raise InputError(field="excitation", reason=f"{excitation.spec}: {axis} covers {s[0]:g}-{s[-1]:g} {unit}, "
+                         f"the run needs {where.min():g}-{where.max():g} {unit}")
     spline = CubicSpline(s, z + lateral_offset * alpha)
-    zb = spline(where)
-    return zb - zb[:, :1], rate * spline(where, 1)
+    return spline(where), rate * spline(where, 1)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pcopt.excitation CLASS SEED --speed KMH --length M --out FILE.csv``: an ISO 8608
+    base-motion CSV (position_m from 0 to ``length``) for the vehicle at ``speed``."""
+    import argparse
+    import shlex
+    import sys
+
+    parser = argparse.ArgumentParser(prog="python -m pcopt.excitation", description=main.__doc__)
+    parser.add_argument("road_class", choices=sorted(ISO8608_GD_N0))
+    parser.add_argument("seed", type=int)
+    parser.add_argument("--speed", type=float, required=True, metavar="KMH", help="vehicle speed, km/h")
+    parser.add_argument("--length", type=float, default=600.0, metavar="M", help="road length, m (default 600)")
+    parser.add_argument("--spacing", type=float, default=0.25, metavar="M",
+                        help=f"row spacing, m, a multiple of {ROAD_DX} m (default 0.25)")
+    parser.add_argument("--out", required=True, metavar="FILE.csv")
+    args = parser.parse_args(argv)
+    x, z, alpha = iso8608_motion(args.road_class, args.seed, speed=args.speed / 3.6, x_start=0.0, x_end=args.length)
+    every = max(1, int(round(args.spacing / ROAD_DX)))
+    keep = np.flatnonzero(x >= -1e-9)[::every]
+    command = "python -m pcopt.excitation " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    write_csv(args.out, "position_m", x[keep], z[keep], alpha[keep], comments=(
+        f"ISO 8608 class {args.road_class} (G_d(n0) = {ISO8608_GD_N0[args.road_class]:g} m^3), seed {args.seed}, "
+        f"two independent wheel tracks through pcopt.excitation.RollPlaneVehicle at {args.speed:g} km/h",
+        f"generated by: {command}"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -127,9 +127,11 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     # head reference: static contact-wire height at a support, pressed in by the static uplift
     z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]) \
         + pantograph.static_uplift / scenario.contact_stiffness
-    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers)
-    Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_steps = int(math.ceil((x_end - x_start) / (v * dt)))
+    base = _base_motion(scenario, pantograph, x0, n_steps)
+    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers,
+                         base_offset=None if base is None else base[:, 0, 1])
+    Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
     force = np.zeros((n_steps + 1, n_p))
     xs = np.zeros((n_steps + 1, n_p))
@@ -154,12 +156,12 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                     stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
                     response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
     pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1,
-                      base=_base_motion(scenario, pantograph, x0, n_steps))
+                      base=base)
     n_s = len(pantograph.stages)
     run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
                 stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
     travel, stop_force = np.zeros((n_steps + 1, n_p, n_s)), np.zeros((n_steps + 1, n_p, n_s))
-    travel[0] = np.diff(y, axis=1, prepend=0.0)
+    travel[0] = np.diff(y, axis=1, prepend=0.0 if base is None else base[:, :1, 1])
     bad = integrate(cat, Newmark(a0=a0, a1=a1, a2=a2, dt=float(dt)), drop, pans, run,
                     Outputs(force=force, x=xs, dropper=dropper, uplift=uplift, stage_travel=travel,
                             stop_force=stop_force), n_steps)

@@ -15,7 +15,7 @@ from ..model.toml_io import ModelFile, load
 
 DEFAULT_MODEL = "en50318-2002"  # built-in catenary and pantograph when neither the file nor an option names one
 OPTION_OF = {"speed": "--speed", "speed_kmh": "--speed", "n_pantographs": "--pantographs", "pantograph_spacing": "--spacing",
-             "static_uplift": "--uplift"}
+             "static_uplift": "--uplift", "excitation": "--excitation"}
 
 
 def add_parsers(subparsers) -> None:
@@ -31,6 +31,10 @@ def add_parsers(subparsers) -> None:
     sim.add_argument("--uplift", type=float, metavar="N", help="static uplift force, N (replaces the pantograph's)")
     sim.add_argument("--pantographs", type=int, metavar="N", help="number of pantographs (default 1)")
     sim.add_argument("--spacing", type=float, metavar="M", help="distance between pantographs, m (default 200)")
+    sim.add_argument("--excitation", metavar="SPEC",
+                     help="base motion of the pantograph (vehicle heave z and roll alpha): FILE.csv "
+                          "(time_s or position_m, z_m, alpha_rad) or iso8608:CLASS:SEED (road class A-E "
+                          "through a roll-plane truck model, e.g. iso8608:C:1); default: a fixed base")
     sim.add_argument("--json", action="store_true", help="print exactly one JSON object instead of the summary")
     sim.add_argument("--plot", metavar="FILE.png", help="save contact force against position to FILE.png")
     sim.set_defaults(func=run_simulate)
@@ -56,6 +60,10 @@ def run_simulate(args: argparse.Namespace) -> int:
     if args.speed is None and model.speed_kmh is None:
         raise InputError(field="--speed", reason="required (or set scenario.speed_kmh in MODEL.toml)")
     overrides = {k: v for k, v in (("n_pantographs", args.pantographs), ("pantograph_spacing", args.spacing)) if v is not None}
+    if args.excitation is not None:
+        from ..excitation import parse_excitation
+
+        overrides["excitation"] = parse_excitation(args.excitation, field="--excitation")
     scenario = _from_options(lambda: model.scenario(args.speed, **overrides))
     speed_field = dict(field="scenario.speed_kmh", source=model.source) if args.speed is None else dict(field="--speed")
     try:
@@ -78,7 +86,10 @@ def run_simulate(args: argparse.Namespace) -> int:
         raise _addressed(exc, model, given=overrides) from None
     _warn(checks.check_support_uplift(result.max_uplift))
     if args.json:
-        print(json.dumps(simulation_json(result, jit_s=jit_s), allow_nan=False))
+        data = simulation_json(result, jit_s=jit_s)
+        if scenario.excitation is not None:
+            data["excitation"] = scenario.excitation.spec
+        print(json.dumps(data, allow_nan=False))
     else:
         print(simulation_summary(result, catenary, pantograph, scenario, jit_s=jit_s))
     if plot_path is not None:
@@ -129,6 +140,8 @@ def simulation_summary(result, catenary, pantograph, scenario, *, jit_s: float =
              f"speed {result.speed / KMH:.1f} km/h;  wave speed {wave.wave_speed / KMH:.1f} km/h (v/c = {wave.speed_ratio:.3f}), "
              f"C_r = {wave.reflection:.3f}, alpha = {wave.doppler:.3f}, gamma = {wave.amplification:.3f}",
              f"contact force filtered at {scenario.filter_cutoff:g} Hz over {first:.1f}-{last:.1f} m",
+             *([f"base excitation {scenario.excitation.spec} (head at lateral offset {pantograph.lateral_offset:g} m)"]
+               if scenario.excitation is not None else []),
              f"  {'':<17}{'':>4}" + "".join(f"{'pantograph ' + str(i + 1):>14}" for i in range(len(result.pantographs)))]
     for key, label, unit in STAT_ROWS:
         lines.append(f"  {label:<17}{unit:>4}" + "".join(f"{p.stats.as_dict()[key]:14.1f}" for p in result.pantographs))

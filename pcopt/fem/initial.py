@@ -112,14 +112,17 @@ class InitialState:
 
 
 def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: PantographMatrices, x0: np.ndarray,
-                  z_ref: float, k_contact: float, tension_only: bool = True, max_iterations: int = 50) -> InitialState:
-    """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run)."""
+                  z_ref: float, k_contact: float, tension_only: bool = True, max_iterations: int = 50,
+                  base_offset: np.ndarray | None = None) -> InitialState:
+    """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run);
+    ``base_offset`` (n_p,) m: each pantograph's base displaced from its reference height (None: 0)."""
     try:
         kp_inv = np.linalg.inv(pan.K)
     except np.linalg.LinAlgError:
         raise InputError(field="pantograph.stages", reason="a stage with zero stiffness leaves no static position") from None
     head = pan.M.shape[0] - 1
-    y_free = kp_inv @ pan.force
+    base0 = np.zeros(len(x0)) if base_offset is None else np.asarray(base_offset, float)
+    y_free = kp_inv @ pan.force + base0[:, None]  # (n_p, n_s): a raised base lifts the unloaded chain rigidly
     dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     kd, e0 = asm.dropper_stiffness, state.dropper_elongation
     shapes = [contact_shape(mesh.x_contact, x, mesh.dof_contact) for x in x0]
@@ -147,7 +150,7 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         # penetration_p = z_ref + y_free_h - lam_p kp_inv_hh - N_p.(q + u_f + sum_q lam_q Z_q) = 0 (in contact)
         G = np.array([[N @ Z[q][g] for q in range(len(x0))] for g, N in shapes]) + kp_inv[head, head] * np.eye(len(x0))
         G += np.eye(len(x0)) / k_contact
-        c = np.array([z_ref + y_free[head] - N @ (state.q[g] + u_f[g]) for g, N in shapes])
+        c = np.array([z_ref + y_free[p, head] - N @ (state.q[g] + u_f[g]) for p, (g, N) in enumerate(shapes)])
         lam = np.linalg.solve(G, c)
         if np.any(lam <= 0.0):
             raise SimulationError("a pantograph does not reach the contact wire at its start position")
@@ -159,8 +162,8 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         slack = now
     else:
         raise SimulationError("the static start did not settle (dropper slack iteration)")
-    y = np.array([y_free - lp * kp_inv[:, head] for lp in lam])
-    travel = y - np.concatenate([np.zeros((len(x0), 1)), y[:, :-1]], axis=1)
+    y = np.array([y_free[p] - lp * kp_inv[:, head] for p, lp in enumerate(lam)])
+    travel = y - np.concatenate([base0[:, None], y[:, :-1]], axis=1)
     for stage in np.flatnonzero(np.any((travel >= pan.clearance_up) | (-travel >= pan.clearance_down), axis=0)):
         raise InputError(field=f"pantograph.stages[{stage}]", reason=f"starts on its bump stop: static travel "
                          f"{np.abs(travel[:, stage]).max() * 1e3:.2f} mm from the working position reaches "

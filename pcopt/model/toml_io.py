@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..excitation import parse_excitation, read_csv
 from .builtins import builtin_catenary, builtin_pantograph
 from .catenary import Catenary
 from .pantograph import Pantograph
@@ -90,12 +91,28 @@ def load(path: str | Path) -> ModelFile:
 
 
 def _resolve_paths(model: ModelFile, folder: Path) -> ModelFile:
-    """A relative ``catenary.irregularity.profile_csv`` is read from the model file's folder."""
+    """A relative ``catenary.irregularity.profile_csv`` or ``scenario.excitation`` CSV is read from
+    the model file's folder."""
+    model = _resolve_excitation(model, folder)
     irr = model.catenary.irregularity if model.catenary is not None else None
     if irr is None or irr.profile_csv is None or Path(irr.profile_csv).is_absolute():
         return model
     irr = dataclasses.replace(irr, profile_csv=str(folder / irr.profile_csv))
     return dataclasses.replace(model, catenary=dataclasses.replace(model.catenary, irregularity=irr))
+
+
+def _resolve_excitation(model: ModelFile, folder: Path) -> ModelFile:
+    settings = dict(model.scenario_settings)
+    excitation = settings.get("excitation")
+    if excitation is None or excitation.kind != "csv":
+        return model
+    path = excitation.path if Path(excitation.path).is_absolute() else str(folder / excitation.path)
+    try:
+        read_csv(path, field="scenario.excitation")
+    except InputError as exc:
+        raise InputError(field=exc.field, reason=f"{exc.reason} ({path})", source=model.source) from None
+    settings["excitation"] = dataclasses.replace(excitation, path=path)
+    return dataclasses.replace(model, scenario_settings=tuple(settings.items()))
 
 
 def loads(text: str, *, source: str = "<model>", name: str = "model") -> ModelFile:
@@ -148,12 +165,18 @@ def _scenario(table: dict) -> tuple[float | None, tuple[tuple[str, Any], ...]]:
             hint = " (speeds are given in km/h: speed_kmh)" if key == "speed" else ""
             raise InputError(field=f"scenario.{key}", reason=f"unknown key{hint}; expected one of {list(SCENARIO_KEYS)}")
     speed_kmh = _convert(table["speed_kmh"], float, "scenario.speed_kmh", None) if "speed_kmh" in table else None
-    settings = {k: _convert(v, hints[k], f"scenario.{k}", None) for k, v in table.items() if k != "speed_kmh"}
+    settings = {k: _scenario_value(k, v, hints[k]) for k, v in table.items() if k != "speed_kmh"}
     try:  # validate now; a placeholder speed stands in when the file gives none
         Scenario.at_kmh(speed_kmh if speed_kmh is not None else 1.0, **settings)
     except InputError as exc:
         raise exc.within(prefix="scenario.") from None
     return speed_kmh, tuple(settings.items())
+
+
+def _scenario_value(key: str, value: Any, tp: Any) -> Any:
+    if key == "excitation":  # a spec string; a CSV is checked once its path is resolved (see load)
+        return parse_excitation(value, field="scenario.excitation", check_file=False)
+    return _convert(value, tp, f"scenario.{key}", None)
 
 
 def _load_dataclass(cls, table: dict, path: str, base=None):
