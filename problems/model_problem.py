@@ -114,7 +114,8 @@ class ModelProblem(Problem):
 
     def _scenario(self, point) -> Scenario:
         return Scenario.at_kmh(point.speed_kmh, n_pantographs=point.n_pantographs, pantograph_spacing=point.spacing_m,
-                               filter_cutoff=self.filter_hz, analysis_spans=self.analysis_spans)
+                               filter_cutoff=self.filter_hz, analysis_spans=self.analysis_spans,
+                               excitation=point.excitation)
 
     # -- one scenario, then the whole design -----------------------------------------------------
     def run_scenario(self, x, point):

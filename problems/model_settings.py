@@ -13,6 +13,7 @@ A study file poses the problem as data::
     [problem.scenarios]                # the product of speeds x pantograph sets x every `vary` axis
     speeds_kmh = [400]
     pantographs = [[2, 200.0]]         # [count, spacing in m]
+    excitations = ["none", "iso8608:C:1"]  # base motion: "none", a CSV path or iso8608:CLASS:SEED (default none)
     [[problem.scenarios.vary]]         # an axis: each value is a set of model overrides
     name = "eta"
     values = [{"catenary.messenger_wire.tension_efficiency" = 0.95}, {...}]
@@ -89,6 +90,7 @@ class ScenarioPoint:
     spacing_m: float
     overrides: tuple[tuple[str, float], ...]
     tag: str
+    excitation: Any = None  # pcopt.excitation.Excitation of the pantograph base, None: a fixed base
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -147,9 +149,9 @@ def parse_variables(table: Any, catenary, pantograph) -> tuple[PathVariable, ...
 def parse_scenarios(table: Any, catenary, pantograph) -> tuple[ScenarioPoint, ...]:
     if not isinstance(table, dict):
         raise err("scenarios", "must be a table with speeds_kmh (and pantographs, vary)")
-    unknown = sorted(set(table) - {"speeds_kmh", "pantographs", "vary"})
+    unknown = sorted(set(table) - {"speeds_kmh", "pantographs", "vary", "excitations"})
     if unknown:
-        raise err(f"scenarios.{unknown[0]}", "unknown key; expected speeds_kmh, pantographs, vary")
+        raise err(f"scenarios.{unknown[0]}", "unknown key; expected speeds_kmh, pantographs, vary, excitations")
     speeds = table.get("speeds_kmh")
     if not isinstance(speeds, list) or not speeds:
         raise err("scenarios.speeds_kmh", "missing or empty (a list of train speeds, km/h)")
@@ -188,16 +190,42 @@ def parse_scenarios(table: Any, catenary, pantograph) -> tuple[ScenarioPoint, ..
                     raise err(f"{field}.values[{k}].{path}", exc.reason) from None
             points.append((f"{name}{k}", tuple((p, float(v)) for p, v in overrides.items())))
         axes.append(points)
+    excitations = _excitations(table.get("excitations", ["none"]))
     out = []
-    for speed, (count, spacing), *chosen in itertools.product(speeds, pan_sets, *axes):
+    for speed, (count, spacing), (exc_label, excitation), *chosen in itertools.product(speeds, pan_sets, excitations,
+                                                                                      *axes):
         parts = [f"{speed:g}kmh".replace(".", "p")]
         if len(pan_sets) > 1:
             parts.append(f"{count}x{spacing:g}m")
+        if len(excitations) > 1:
+            parts.append(exc_label)
         parts += [label for label, _ in chosen]
         overrides = tuple(pair for _, pairs in chosen for pair in pairs)
         out.append(ScenarioPoint(speed_kmh=speed, n_pantographs=count, spacing_m=spacing, overrides=overrides,
-                                 tag="_".join(parts)))
+                                 tag="_".join(parts), excitation=excitation))
     return tuple(out)
+
+
+def _excitations(items: Any) -> list[tuple[str, Any]]:
+    """(tag label, Excitation or None) of ``excitations``: "none" or a spec (CSV path or iso8608:CLASS:SEED)."""
+    from pcopt.excitation import parse_excitation
+
+    if not isinstance(items, list) or not items:
+        raise err("scenarios.excitations", "must be a non-empty list of \"none\", CSV paths or iso8608:CLASS:SEED")
+    out = []
+    for i, item in enumerate(items):
+        field = f"problem.scenarios.excitations[{i}]"
+        if item == "none":
+            out.append(("fixed", None))
+            continue
+        excitation = parse_excitation(item, field=field)
+        label = (f"iso{excitation.road_class}{excitation.seed}" if excitation.kind == "iso8608"
+                 else "".join(ch if ch.isalnum() else "_" for ch in Path(excitation.path).stem))
+        out.append((label, excitation))
+    labels = [label for label, _ in out]
+    if len(set(labels)) != len(labels):
+        raise err("scenarios.excitations", f"entries repeat (or their file names do): {labels}")
+    return out
 
 
 def parse_measures(items: Any, kind: str, scenarios: tuple[ScenarioPoint, ...]) -> tuple[MeasureSpec, ...]:

@@ -224,3 +224,18 @@ def test_a_raised_base_presses_harder_by_the_chains_series_stiffness(eroad, fixe
     run = simulate(*eroad, Scenario.at_kmh(SPEED_KMH, excitation=ex.parse_excitation(str(path))))
     added = run.pantographs[0].stats.mean - fixed_roof.pantographs[0].stats.mean
     assert 0.85 * 72.7 * 0.05 < added < 72.7 * 0.05
+
+
+def test_model_problem_scenarios_take_excitations():
+    from pcopt.problem import make_problem
+
+    settings = {"catenary": "eroad-50m", "pantograph": "eroad-chain",
+                "variables": {"pantograph.stages.head.mass": [3.0, 12.0]},
+                "scenarios": {"speeds_kmh": [40, 60], "excitations": ["iso8608:C:1", "none", "iso8608:C:2"]},
+                "objectives": [{"measure": "std"}]}
+    problem = make_problem("model", settings)
+    assert [p.tag for p in problem.scenarios[:3]] == ["40kmh_isoC1", "40kmh_fixed", "40kmh_isoC2"]
+    assert problem.models([7.94], 60.0)[2].excitation == ex.parse_excitation("iso8608:C:1")
+    assert problem.scenarios[1].excitation is None
+    with pytest.raises(InputError, match=r"problem.scenarios.excitations\[1\]: .*class must be one of"):
+        make_problem("model", {**settings, "scenarios": {"speeds_kmh": [60], "excitations": ["none", "iso8608:X:1"]}})
