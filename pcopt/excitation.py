@@ -24,9 +24,11 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
 from .errors import InputError
+
+# numpy and scipy are imported inside the functions: pcopt.model imports this module for the
+# Scenario field, and `pcopt --help` loads no heavy library (tests/test_cli_startup.py).
 
 # ISO 8608 road classes: G_d(n0) at n0 = 0.1 cycles/m, the geometric mean of each class, m^3
 # (class limits a factor 2 either side: A < 32e-6, B 32-128e-6, C 128-512e-6, D 512-2048e-6, E 2048-8192e-6).
@@ -58,6 +60,8 @@ class RollPlaneVehicle:
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, K, F) of q = [z, α, z_uL, z_uR]: M q'' + C q' + K q = F [r_L, r_R]."""
+        import numpy as np
+
         b, ks, cs, kt = self.half_track, self.suspension_stiffness, self.suspension_damping, self.tyre_stiffness
         M = np.diag([self.sprung_mass, self.roll_inertia, self.unsprung_mass, self.unsprung_mass])
         # suspension i stretches by z + s_i b α - z_ui, s_L = +1, s_R = -1
@@ -70,6 +74,8 @@ class RollPlaneVehicle:
     def respond(self, x: np.ndarray, road_left: np.ndarray, road_right: np.ndarray,
                 speed: float) -> tuple[np.ndarray, np.ndarray]:
         """Body heave z (m) and roll α (rad) at positions ``x`` (m, uniform) driven at ``speed`` (m/s)."""
+        import numpy as np
+
         from scipy.signal import StateSpace, lsim
 
         M, C, K, F = self.matrices()
@@ -90,6 +96,8 @@ def road_profile(road_class: str, seed: int, length: float, *, track: int = 0,
     Gaussian Fourier coefficients with E|c_k|^2 matching the one-sided PSD G_d(n) over
     :data:`ROAD_BAND`, zero outside; ``track`` picks an independent stream of the same seed.
     """
+    import numpy as np
+
     n = int(math.ceil(length / dx)) + 1
     freqs = np.fft.rfftfreq(n, dx)
     psd = np.zeros_like(freqs)
@@ -155,6 +163,8 @@ def parse_excitation(text, *, field: str = "excitation", source: str | None = No
 
 def read_csv(path: str, *, field: str = "excitation") -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
     """(axis, s, z, α) of a base-motion CSV: axis ``time_s`` or ``position_m``, s increasing."""
+    import numpy as np
+
     try:
         lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")]
     except FileNotFoundError:
@@ -186,6 +196,8 @@ def read_csv(path: str, *, field: str = "excitation") -> tuple[str, np.ndarray, 
 def write_csv(path: str | Path, axis: str, s: np.ndarray, z: np.ndarray, alpha: np.ndarray,
               comments: tuple[str, ...] = ()) -> None:
     """Write a base-motion CSV that :func:`read_csv` reads back (repr-exact floats)."""
+    import numpy as np
+
     out = [f"# {c}" for c in comments] + [f"{axis},z_m,alpha_rad"]
     out += [f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in zip(s, z, alpha)]
     Path(path).write_text("\n".join(out) + "\n", encoding="utf-8")
@@ -195,6 +207,8 @@ def iso8608_motion(road_class: str, seed: int, *, speed: float, x_start: float, 
                    vehicle: RollPlaneVehicle = RollPlaneVehicle()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(x, z, α) of the vehicle body driven over two independent tracks of class ``road_class``
     at ``speed`` m/s, on the line from ``x_start`` to ``x_end`` (m)."""
+    import numpy as np
+
     # whole kilometres of road from ``x_start - lead_in``: a seed is one road for every run that fits in it
     length = ROAD_BLOCK * math.ceil((x_end - x_start + vehicle.lead_in) / ROAD_BLOCK)
     left = road_profile(road_class, seed, length, track=0)
@@ -208,6 +222,8 @@ def iso8608_motion(road_class: str, seed: int, *, speed: float, x_start: float, 
 def motion_series(excitation: Excitation, *, speed: float, x_start: float,
                   x_end: float) -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
     """(axis, s, z, α) of ``excitation`` for a run whose pantographs cover ``x_start``-``x_end`` m."""
+    import numpy as np
+
     if excitation.kind == "csv":
         return read_csv(excitation.path)
     x, z, alpha = iso8608_motion(excitation.road_class, excitation.seed, speed=speed, x_start=x_start,
@@ -218,6 +234,8 @@ def motion_series(excitation: Excitation, *, speed: float, x_start: float,
 def base_motion(excitation: Excitation, *, lateral_offset: float, x0: np.ndarray, speed: float, dt: float,
                 n_steps: int) -> tuple[np.ndarray, np.ndarray]:
     """(z_b, ż_b) of each pantograph's base at rows k = 0..n_steps (t = k dt), each (n_p, n_steps + 1)."""
+    import numpy as np
+
     from scipy.interpolate import CubicSpline
 
     t = np.arange(n_steps + 1) * dt
@@ -236,6 +254,8 @@ def base_motion(excitation: Excitation, *, lateral_offset: float, x0: np.ndarray
 def main(argv: list[str] | None = None) -> int:
     """``python -m pcopt.excitation CLASS SEED --speed KMH --length M --out FILE.csv``: an ISO 8608
     base-motion CSV (position_m from 0 to ``length``) for the vehicle at ``speed``."""
+    import numpy as np
+
     import argparse
     import shlex
     import sys
