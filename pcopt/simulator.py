@@ -151,10 +151,11 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     n_start = sum(1 for x, _ in wires if x[0] <= x_start <= x[-1])
     z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]) \
         + pantograph.static_uplift / (scenario.contact_stiffness * n_start)
-    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers,
-                         contact_wires=wires)
-    Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_steps = int(math.ceil((x_end - x_start) / (v * dt)))
+    base = _base_motion(scenario, pantograph, x0, n_steps)
+    init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers,
+                         contact_wires=wires, base_offset=None if base is None else base[:, 0, 1])
+    Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
     n_w = len(wires)
     force = np.zeros((n_steps + 1, n_p * n_w))  # per contact pair, pantograph-major (heads.every_wire_pairs)
@@ -183,12 +184,12 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                     stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
                     response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
     pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1,
-                      n_wires=n_w)
+                      n_wires=n_w, base=base)
     n_s = len(pantograph.stages)
     run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
                 stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
     travel, stop_force = np.zeros((n_steps + 1, n_p, n_s)), np.zeros((n_steps + 1, n_p, n_s))
-    travel[0] = np.diff(y, axis=1, prepend=0.0)
+    travel[0] = np.diff(y, axis=1, prepend=0.0 if base is None else base[:, :1, 1])
     bad = integrate(cat, Newmark(a0=a0, a1=a1, a2=a2, dt=float(dt)), drop, pans, run,
                     Outputs(force=force, x=xs, dropper=dropper, uplift=uplift, stage_travel=travel,
                             stop_force=stop_force), n_steps)
@@ -236,6 +237,18 @@ def _overlap_contact(catenary: Catenary, x: np.ndarray, raw: np.ndarray, filtere
     wrong = bool(np.any(touching[:, 1] & (x < poles[first])) or np.any(touching[:, 0] & (x > poles[last])))
     return OverlapContact(windows=windows, double_contact_m=float(np.count_nonzero(touching.all(axis=1)) * step_m),
                           wrong_section_contact=wrong, window_ranges=ranges_m)
+
+
+def _base_motion(scenario: Scenario, pantograph: Pantograph, x0: np.ndarray, n_steps: int) -> np.ndarray | None:
+    """The kernels' base-motion rows (see :class:`bundles.Pantographs`), None without excitation."""
+    if scenario.excitation is None:
+        return None
+    from .excitation import base_motion
+
+    zb, vb = base_motion(scenario.excitation, lateral_offset=pantograph.lateral_offset, x0=x0,
+                         speed=scenario.speed, dt=scenario.dt, n_steps=n_steps)
+    first = pantograph.stages[0]
+    return np.stack([first.stiffness * zb + first.damping * vb, zb, vb], axis=-1)
 
 
 def _dropper_windows(keff: np.ndarray, dropper_dofs: np.ndarray, pad: int):

@@ -38,10 +38,13 @@ class PantographMatrices:
     nonlinear: bool  # any stop or direction-dependent damper
 
     def bundle(self, *, x0: np.ndarray, speed: float, z_ref: float, k_contact: float,
-               rate_per_travel: float, n_wires: int = 1) -> Pantographs:
+               rate_per_travel: float, n_wires: int = 1, base: np.ndarray | None = None) -> Pantographs:
         """The kernels' view of ``len(x0)`` such pantographs, each head paired with every one of
-        ``n_wires`` contact wires (see :class:`bundles.Pantographs`)."""
+        ``n_wires`` contact wires (see :class:`bundles.Pantographs`); ``base`` the (n_p, n_steps + 1, 3)
+        prescribed base motion, or None for a fixed roof."""
         pair_p, pair_w = every_wire_pairs(len(x0), n_wires)
+        excited = base is not None
+        base = np.zeros((len(x0), 0, 3)) if base is None else np.ascontiguousarray(base, dtype=float)
         return Pantographs(Kinv=self.Kinv, M=self.M, C=self.C, force=self.force, x0=np.asarray(x0, float),
                            speed=float(speed), z_ref=float(z_ref), k_contact=float(k_contact),
                            pair_pantograph=pair_p, pair_wire=pair_w,
@@ -50,7 +53,8 @@ class PantographMatrices:
                            clearance_down=self.clearance_down, stop_stiffness=self.stop_stiffness,
                            extra_damping_extension=self.extra_damping_extension,
                            extra_damping_compression=self.extra_damping_compression,
-                           rate_per_travel=float(rate_per_travel), nonlinear=self.nonlinear)
+                           rate_per_travel=float(rate_per_travel), nonlinear=self.nonlinear,
+                           base=base, excited=excited)
 
 
 def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: float) -> PantographMatrices:
@@ -113,16 +117,19 @@ class InitialState:
 
 def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: PantographMatrices, x0: np.ndarray,
                   z_ref: float, k_contact: float, tension_only: bool = True, max_iterations: int = 50,
-                  contact_wires: tuple[tuple[np.ndarray, np.ndarray], ...] | None = None) -> InitialState:
+                  contact_wires: tuple[tuple[np.ndarray, np.ndarray], ...] | None = None,
+                  base_offset: np.ndarray | None = None) -> InitialState:
     """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run),
     each head touching every one of ``contact_wires`` ((x, w DOF) of the nodes; default the
-    mesh's one contact wire) that it is over."""
+    mesh's one contact wire) that it is over; ``base_offset`` (n_p,) m: each pantograph's base
+    displaced from its reference height (None: 0)."""
     try:
         kp_inv = np.linalg.inv(pan.K)
     except np.linalg.LinAlgError:
         raise InputError(field="pantograph.stages", reason="a stage with zero stiffness leaves no static position") from None
     head = pan.M.shape[0] - 1
-    y_free = kp_inv @ pan.force
+    base0 = np.zeros(len(x0)) if base_offset is None else np.asarray(base_offset, float)
+    y_free = kp_inv @ pan.force + base0[:, None]  # (n_p, n_s): a raised base lifts the unloaded chain rigidly
     dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     kd, e0 = asm.dropper_stiffness, state.dropper_elongation
     wires = contact_wires if contact_wires is not None else ((mesh.x_contact, mesh.dof_contact),)
@@ -155,7 +162,8 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         # penetration_p = z_ref + y_free_h - lam_p kp_inv_hh - N_p.(q + u_f + sum_q lam_q Z_q) = 0 (in contact)
         G = np.array([[N @ Z[q][g] for q in range(len(shapes))] for g, N in shapes]) + kp_inv[head, head] * same_head
         G += np.eye(len(shapes)) / k_contact
-        c = np.array([z_ref + y_free[head] - N @ (state.q[g] + u_f[g]) for g, N in shapes])
+        c = np.array([z_ref + y_free[pair_p[cc], head] - N @ (state.q[g] + u_f[g])
+                      for cc, (g, N) in zip(touching, shapes)])
         lam = np.linalg.solve(G, c)
         if np.any(lam <= 0.0):
             raise SimulationError("a pantograph does not reach the contact wire at its start position")
@@ -170,8 +178,8 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
     force = np.zeros(len(pair_p))
     force[touching] = lam
     on_head = np.array([force[pair_p == p].sum() for p in range(len(x0))])
-    y = np.array([y_free - lp * kp_inv[:, head] for lp in on_head])
-    travel = y - np.concatenate([np.zeros((len(x0), 1)), y[:, :-1]], axis=1)
+    y = np.array([y_free[p] - lp * kp_inv[:, head] for p, lp in enumerate(on_head)])
+    travel = y - np.concatenate([base0[:, None], y[:, :-1]], axis=1)
     for stage in np.flatnonzero(np.any((travel >= pan.clearance_up) | (-travel >= pan.clearance_down), axis=0)):
         raise InputError(field=f"pantograph.stages[{stage}]", reason=f"starts on its bump stop: static travel "
                          f"{np.abs(travel[:, stage]).max() * 1e3:.2f} mm from the working position reaches "
