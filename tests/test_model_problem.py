@@ -9,11 +9,15 @@ from pcopt.model.paths import numeric_paths, replace_at, value_at
 from pcopt.problem import make_problem
 
 CP22_NAMES = {"T_cw": "catenary.contact_wire.tension", "T_mw": "catenary.messenger_wire.tension",
-              "F_static": "pantograph.static_uplift", "m_head": "pantograph.stages.head.mass",
-              "c_head": "pantograph.stages.head.damping", "k_frame": "pantograph.stages.frame.stiffness"}
-CP22_BOUNDS = {"T_cw": [16e3, 35e3], "T_mw": [10e3, 22e3], "F_static": [60.0, 140.0], "m_head": [3.0, 11.0],
-               "k_frame": [80.0, 240.0], "c_head": [20.0, 70.0]}
-RESOLUTION = {"T_cw": 10.0, "T_mw": 10.0, "F_static": 0.1, "m_head": 0.01, "k_frame": 1.0, "c_head": 0.1}
+              "F_static": "pantograph.static_uplift",
+              **{f"{q}_{stage}": f"pantograph.stages.{stage}.{field}" for stage in ("frame", "upper", "head")
+                 for q, field in (("m", "mass"), ("c", "damping"), ("k", "stiffness"))}}
+CP22_BOUNDS = {"T_cw": [16e3, 35e3], "T_mw": [10e3, 22e3], "F_static": [60.0, 140.0], "m_frame": [3.0, 9.0],
+               "m_upper": [4.5, 13.5], "m_head": [3.0, 11.0], "c_frame": [50.0, 150.0], "c_upper": [0.0, 10.0],
+               "c_head": [20.0, 70.0], "k_frame": [80.0, 240.0], "k_upper": [8000.0, 23000.0],
+               "k_head": [3500.0, 10500.0]}
+RESOLUTION = {"T_cw": 10.0, "T_mw": 10.0, "F_static": 0.1, "m_frame": 0.01, "m_upper": 0.01, "m_head": 0.01,
+              "c_frame": 0.1, "c_upper": 0.01, "c_head": 0.1, "k_frame": 1.0, "k_upper": 10.0, "k_head": 10.0}
 
 
 def model_settings(**extra):
@@ -73,10 +77,14 @@ def test_model_study_reproduces_catenary_pantograph22():
     the same design gives the same objectives through either problem."""
     cp22 = make_problem("catenary_pantograph22", {"speeds_kmh": [160], "variables": list(CP22_NAMES)})
     generic = make_problem("model", model_settings())
-    assert [v.name for v in cp22.variables] == list(CP22_NAMES)
-    assert generic.reference_design() == pytest.approx(cp22.reference_design())
-    x = (30e3, 14e3, 110.0, 4.0, 60.0, 120.0)
-    a, b = cp22.evaluate(x), generic.evaluate(x)
+    order = [v.name for v in cp22.variables]  # all 12 of cp22's variables that are not derived (d*, L*)
+    assert sorted(order) == sorted(CP22_NAMES) and len(order) == 12
+    assert [v.name for v in generic.variables] == [CP22_NAMES[n] for n in CP22_NAMES]
+    values = {"T_cw": 30e3, "T_mw": 14e3, "F_static": 110.0, "m_frame": 5.0, "m_upper": 8.0, "m_head": 4.0,
+              "c_frame": 90.0, "c_upper": 1.0, "c_head": 60.0, "k_frame": 120.0, "k_upper": 12e3, "k_head": 8e3}
+    assert generic.reference_design() == pytest.approx(tuple(cp22.reference_design()[order.index(n)] for n in CP22_NAMES))
+    a = cp22.evaluate(tuple(values[n] for n in order))
+    b = generic.evaluate(tuple(values[n] for n in CP22_NAMES))
     assert a.status.value == b.status.value == "ok"
     assert b.objectives == pytest.approx(a.objectives, rel=1e-12)
     assert b.metrics["uplift_mm_160kmh"] == pytest.approx(a.metrics["uplift_mm_160kmh"], rel=1e-12)
