@@ -94,11 +94,11 @@ class NSGA2Driver(Driver):
 
     def _setup(self) -> None:
         s, problem = self.settings, self.problem
-        self.n_offsprings = s["n_offsprings"] or s["pop_size"]
+        self.n_offsprings = s["n_offsprings"] or self._default_offsprings()
         self.n_gen = s["n_gen"]
         reference = problem.reference_design() if s["include_reference"] else None
         sampling = FloatRandomSampling() if reference is None else ReferenceSampling(problem.snap(reference))
-        self.algorithm = NSGA2(pop_size=s["pop_size"], n_offsprings=self.n_offsprings, sampling=sampling,
+        self.algorithm = NSGA2(pop_size=s["pop_size"], n_offsprings=self._mated_offsprings(), sampling=sampling,
                                crossover=SBX(prob=s["crossover_prob"], eta=s["crossover_eta"]),
                                mutation=PM(eta=s["mutation_eta"]), repair=SnapRepair(problem.variables),
                                eliminate_duplicates=SnappedDuplicates(problem.variables))
@@ -115,11 +115,29 @@ class NSGA2Driver(Driver):
     def _finished(self) -> bool:
         return self.generations_told >= self.n_gen
 
+    # -- hooks of variants (the surrogate-screened NSGA-II) --------------------------------
+    def _default_offsprings(self) -> int:
+        """Offspring evaluated per generation when ``n_offsprings`` is 0."""
+        return self.settings["pop_size"]
+
+    def _mated_offsprings(self) -> int:
+        """Offspring pymoo's mating makes per generation."""
+        return self.n_offsprings
+
+    def _chosen_offspring(self, offspring):
+        """The offspring of a later generation to evaluate (all of them)."""
+        return offspring
+
+    def _learn(self, designs: np.ndarray, evaluations) -> None:
+        """What the driver keeps of a told generation besides pymoo's population (nothing)."""
+
+    # -- ask / tell ---------------------------------------------------------------------
     def _ask(self, max_designs: int) -> np.ndarray:
         if self._finished():
             return np.empty((0, self.problem.n_var))
         if self._pending is None:
-            self._pending = self.algorithm.ask()
+            offspring = self.algorithm.ask()
+            self._pending = offspring if self.generations_told == 0 else self._chosen_offspring(offspring)
         return self._pending.get("X")
 
     def _tell(self, designs: np.ndarray, evaluations) -> None:
@@ -132,6 +150,7 @@ class NSGA2Driver(Driver):
             out["G"] = np.array([_finite(e.constraints) for e in evaluations], dtype=float).reshape(len(pop), -1)
         PymooEvaluator().eval(StaticProblem(self.algorithm.problem, **out), pop)
         self.algorithm.tell(infills=pop)
+        self._learn(designs, evaluations)
         self._pending = None
         self.generations_told += 1
 

@@ -31,34 +31,26 @@ Budget: ``pop_size + (n_gen - 1) * n_offsprings`` evaluations, capped by ``max_e
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from pymoo.algorithms.moo.nsga2 import NSGA2
-from pymoo.core.evaluator import Evaluator as PymooEvaluator
-from pymoo.core.problem import Problem as PymooProblem
-from pymoo.core.termination import NoTermination
-from pymoo.operators.crossover.sbx import SBX
-from pymoo.operators.mutation.pm import PM
-from pymoo.operators.sampling.rnd import FloatRandomSampling
-from pymoo.problems.static import StaticProblem
 from threadpoolctl import threadpool_limits
 
-from pcopt.driver import Driver, Option
+from pcopt.driver import Option
 from pcopt.problem import Status
 
 from ._common import UnitCube
 from ._screening import Surrogates, choose
-from .nsga2 import FAILED_VALUE, ReferenceSampling, SnappedDuplicates, SnapRepair
+from .nsga2 import NSGA2Driver
+
+_OWN_DEFAULTS = {  # the NSGA-II options whose default or meaning differ here
+    "n_gen": Option(name="n_gen", type=int, default=16, low=1, high=1_000_000, doc="generations, the first included"),
+    "n_offsprings": Option(name="n_offsprings", type=int, default=0, low=0, high=100_000,
+                           doc="offspring simulated per generation; 0: pop_size / 2"),
+}
 
 
-class SurrogateNSGA2Driver(Driver):
+class SurrogateNSGA2Driver(NSGA2Driver):
     name = "surrogate_nsga2"
-    options = (
-        Option(name="pop_size", type=int, default=40, low=4, high=100_000, doc="population size"),
-        Option(name="n_gen", type=int, default=16, low=1, high=1_000_000, doc="generations, the first included"),
-        Option(name="n_offsprings", type=int, default=0, low=0, high=100_000,
-               doc="offspring simulated per generation; 0: pop_size / 2"),
+    options = tuple(_OWN_DEFAULTS.get(o.name, o) for o in NSGA2Driver.options) + (
         Option(name="candidates", type=int, default=50, low=1, high=1000,
                doc="offspring generated per offspring simulated (the surrogate screens them)"),
         Option(name="kappa", type=float, default=1.0, low=0.0, high=100.0,
@@ -68,53 +60,27 @@ class SurrogateNSGA2Driver(Driver):
         Option(name="fit_points", type=int, default=120, low=4, high=1_000_000,
                doc="latest designs the hyperparameters are fitted on (all designs condition the GPs)"),
         Option(name="gp_max_iter", type=int, default=50, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
-        Option(name="crossover_prob", type=float, default=0.9, low=0.0, high=1.0, doc="SBX crossover probability"),
-        Option(name="crossover_eta", type=float, default=15.0, low=1.0, high=200.0, doc="SBX distribution index"),
-        Option(name="mutation_eta", type=float, default=20.0, low=1.0, high=200.0, doc="polynomial mutation index"),
-        Option(name="include_reference", type=bool, default=False,
-               doc="put the problem's reference (benchmark) design in the initial population"),
     )
 
     def _setup(self) -> None:
-        s, problem = self.settings, self.problem
-        self.n_offsprings = s["n_offsprings"] or max(1, s["pop_size"] // 2)
-        self.n_gen = s["n_gen"]
+        super()._setup()
+        problem = self.problem
         self.cube = UnitCube(problem)
-        reference = problem.reference_design() if s["include_reference"] else None
-        sampling = FloatRandomSampling() if reference is None else ReferenceSampling(problem.snap(reference))
-        self.algorithm = NSGA2(pop_size=s["pop_size"], n_offsprings=s["candidates"] * self.n_offsprings,
-                               sampling=sampling, crossover=SBX(prob=s["crossover_prob"], eta=s["crossover_eta"]),
-                               mutation=PM(eta=s["mutation_eta"]), repair=SnapRepair(problem.variables),
-                               eliminate_duplicates=SnappedDuplicates(problem.variables))
-        bounds = PymooProblem(n_var=problem.n_var, n_obj=len(problem.objectives),
-                              n_ieq_constr=len(problem.constraints), xl=problem.lower, xu=problem.upper)
-        self.algorithm.setup(bounds, termination=NoTermination(), seed=self.seed, verbose=False)
-        self.generations_told = 0
         n_obj, n_con = len(problem.objectives), len(problem.constraints)
         self.data = {"u": np.empty((0, problem.n_var)), "F": np.empty((0, n_obj)), "G": np.empty((0, n_con))}
         self.seen: set[tuple[float, ...]] = set()
         self.thetas: list | None = None
         self.fitted_at = 0  # data size of the last hyperparameter fit
         self.surrogates: Surrogates | None = None
-        self._pending = None
 
-    @property
-    def planned_evaluations(self) -> int:
-        return self.settings["pop_size"] + (self.n_gen - 1) * self.n_offsprings
+    def _default_offsprings(self) -> int:
+        return max(1, self.settings["pop_size"] // 2)
 
-    def _finished(self) -> bool:
-        return self.generations_told >= self.n_gen
+    def _mated_offsprings(self) -> int:
+        return self.settings["candidates"] * self.n_offsprings
 
-    # -- ask / tell ---------------------------------------------------------------------
-    def _ask(self, max_designs: int) -> np.ndarray:
-        if self._finished():
-            return np.empty((0, self.problem.n_var))
-        if self._pending is None:
-            offspring = self.algorithm.ask()
-            if self.generations_told > 0:
-                offspring = self._screen(offspring)
-            self._pending = offspring
-        return self._pending.get("X")
+    def _chosen_offspring(self, offspring):
+        return self._screen(offspring)
 
     def _screen(self, offspring):
         """The ``n_offsprings`` most promising new offspring (all new ones if the GPs lack data)."""
@@ -146,20 +112,6 @@ class SurrogateNSGA2Driver(Driver):
             self.thetas = self.surrogates.thetas
         return self.surrogates
 
-    def _tell(self, designs: np.ndarray, evaluations) -> None:
-        pop = self._pending[:len(evaluations)]
-        if not np.array_equal(pop.get("X"), designs):
-            raise ValueError("told designs are not the ones asked for")
-        F = np.array([_finite(e.objectives) for e in evaluations], dtype=float).reshape(len(pop), -1)
-        out = {"F": F}
-        if self.problem.constraints:
-            out["G"] = np.array([_finite(e.constraints) for e in evaluations], dtype=float).reshape(len(pop), -1)
-        PymooEvaluator().eval(StaticProblem(self.algorithm.problem, **out), pop)
-        self.algorithm.tell(infills=pop)
-        self._learn(designs, evaluations)
-        self._pending = None
-        self.generations_told += 1
-
     def warm_start(self, evaluations) -> None:
         """Stored evaluations of the same problem join the training data (before the first ask)."""
         self._learn(np.array([e.x for e in evaluations], dtype=float).reshape(-1, self.problem.n_var), evaluations)
@@ -177,25 +129,12 @@ class SurrogateNSGA2Driver(Driver):
 
     # -- state --------------------------------------------------------------------------
     def _state(self):
-        if self._pending is not None:
-            raise RuntimeError("the surrogate NSGA-II state is taken between ask and tell")
-        return {"algorithm": self.algorithm, "generations_told": self.generations_told, "data": self.data,
-                "seen": sorted(self.seen), "thetas": self.thetas, "fitted_at": self.fitted_at}
+        return {**super()._state(), "data": self.data, "seen": sorted(self.seen), "thetas": self.thetas,
+                "fitted_at": self.fitted_at}
 
     def _restore(self, state) -> None:
-        self.algorithm = state["algorithm"]
-        self.generations_told = int(state["generations_told"])
+        super()._restore(state)
         self.data = {k: np.array(v, dtype=float) for k, v in state["data"].items()}
         self.seen = {tuple(x) for x in state["seen"]}
         self.thetas, self.fitted_at = state["thetas"], int(state["fitted_at"])
         self.surrogates = None
-        self._pending = None
-
-    def population(self) -> tuple[np.ndarray, np.ndarray]:
-        """The current population: designs X (n, n_var) and objectives F (n, n_obj)."""
-        pop = self.algorithm.pop
-        return pop.get("X"), pop.get("F")
-
-
-def _finite(values) -> list[float]:
-    return [v if math.isfinite(v) else FAILED_VALUE for v in values]
