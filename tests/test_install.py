@@ -74,7 +74,12 @@ def test_editable_install_sees_plugin_edits(tmp_path):
     python = env_dir / "bin" / "python"
     site = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                           capture_output=True, text=True, check=True).stdout.strip()
-    Path(site, "outer_site.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    deps = tmp_path / "deps"  # this venv's packages without pcopt itself (in CI an installed pcopt is there)
+    deps.mkdir()
+    for entry in Path(sysconfig.get_paths()["purelib"]).iterdir():
+        if "pcopt" not in entry.name.lower():
+            (deps / entry.name).symlink_to(entry)
+    Path(site, "outer_site.pth").write_text(f"import site; site.addsitedir({str(deps)!r})\n")
     install = subprocess.run([python, "-m", "pip", "install", "--quiet", "--no-deps", "editables", "-e", str(checkout)],
                              capture_output=True, text=True)
     assert install.returncode == 0, install.stderr[-2000:]
