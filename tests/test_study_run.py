@@ -121,3 +121,27 @@ def test_study_on_a_dask_local_cluster_matches_loky(helpers, tmp_path):
         on_dask = run_study(spec, progress=False)
     assert on_dask.simulated_now == 40
     assert np.array_equal(on_dask.front[["f1", "f2"]].to_numpy(), serial.front[["f1", "f2"]].to_numpy())
+
+
+def test_sigterm_stops_a_study_with_the_resume_hint_and_it_resumes(helpers, kill_resume, tmp_path):
+    """SIGTERM to a running study: one line saying how to resume (exit 130), nothing stored lost;
+    re-running the same command finishes it."""
+    import signal
+    import time
+
+    study = study_file(tmp_path, name="s", store="t.sqlite", sleep_s=0.3, jobs=2, file="t.toml")
+    proc = kill_resume.run_cli(["study", str(study), "--quiet"], tmp_path / "run1.log")
+    kill_resume.wait_for_evaluations(tmp_path / "t.sqlite", 5, proc)
+    stored = kill_resume.count_evaluations(tmp_path / "t.sqlite")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == (f"pcopt study: interrupted; every finished evaluation is stored in "
+                                            f"{tmp_path / 't.sqlite'}: re-run the same command to resume")
+    assert kill_resume.count_evaluations(tmp_path / "t.sqlite") >= stored
+    again = kill_resume.run_cli(["study", str(study), "--quiet"], tmp_path / "run2.log")
+    out, err = again.communicate(timeout=300)
+    assert again.returncode == 0, err
+    assert "(finished)" in out
+    with open_store(tmp_path / "t.sqlite", create=False) as store:
+        assert store.study("s").status == "finished"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 
 from ..errors import InputError, PcoptError
@@ -87,17 +88,24 @@ def run_study_command(args: argparse.Namespace) -> int:
         from .jit import announce_compilation
 
         announce_compilation("study")
+    previous = signal.signal(signal.SIGTERM, _terminated)  # a SIGTERM ends the study as Ctrl-C does
     try:
         result = run_study(spec, progress=not args.quiet)
     except KeyboardInterrupt:
         raise StudyInterrupted(f"interrupted; every finished evaluation is stored in {spec.study.store}: "
                                "re-run the same command to resume") from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(format_report(result))
     return 0
 
 
 class StudyInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a study: the message says how to resume."""
+    """Ctrl-C (or SIGTERM) during a study: the message says how to resume."""
+
+
+def _terminated(signum, frame):
+    raise KeyboardInterrupt
 
 
 def _simulates(spec) -> bool:
