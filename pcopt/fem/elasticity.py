@@ -15,18 +15,9 @@ from ..model import Catenary
 from ..results import Elasticity
 from . import band
 from .assemble import constrain
+from .dynamics import contact_shape
 from .mesh import Mesh
 from .static import StaticState
-
-
-def contact_point(x_nodes: np.ndarray, dof_contact: np.ndarray, x: float):
-    """DOFs and shape values of the contact-wire point at x (m)."""
-    lo = min(max(int(np.searchsorted(x_nodes, x, side="right")) - 1, 0), len(x_nodes) - 2)
-    h = x_nodes[lo + 1] - x_nodes[lo]
-    xi = (x - x_nodes[lo]) / h
-    N = np.array([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3, h * (xi**3 - xi**2)])
-    g = np.array([dof_contact[lo], dof_contact[lo] + 1, dof_contact[lo + 1], dof_contact[lo + 1] + 1])
-    return g, N
 
 
 def _uplift(state: StaticState, g, N, force: float, tension_only: bool, max_iterations: int = 50) -> float:
@@ -60,6 +51,6 @@ def static_elasticity(catenary: Catenary, mesh: Mesh, state: StaticState, *, spa
     """e(x) (m/N) across ``span`` (1-based) at points at most ``spacing`` m apart, supports included."""
     a, b = mesh.support_x[span - 1], mesh.support_x[span]
     xs = np.linspace(a, b, int(np.ceil((b - a) / spacing - 1e-9)) + 1)
-    e = np.array([_uplift(state, *contact_point(mesh.x_contact, mesh.dof_contact, float(x)), force,
+    e = np.array([_uplift(state, *contact_shape(mesh.x_contact, float(x), mesh.dof_contact), force,
                           catenary.tension_only_droppers) for x in xs])
     return Elasticity(x=xs, uplift_per_newton=e, force=force, span=span)

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import band
 from .assemble import constrain
-from .elasticity import contact_point
+from .dynamics import contact_shape
 from .mesh import Mesh
 from .static import StaticState
 
@@ -36,7 +36,7 @@ def mean_contact_response(mesh: Mesh, state: StaticState, section: tuple[float, 
     e = np.empty(len(xs))
     u = np.empty(n)
     for i, x in enumerate(xs):
-        g, N = contact_point(mesh.x_contact, mesh.dof_contact, float(x))
+        g, N = contact_shape(mesh.x_contact, float(x), mesh.dof_contact)
         f = np.zeros(n)
         f[g] = N
         f[asm.end_dofs] = 0.0
