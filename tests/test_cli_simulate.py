@@ -325,11 +325,11 @@ def test_real_large_uplift_warns_and_a_divergence_names_its_cause(capsys):
                             "likely cause: the static uplift is large (100000 N > 350 N) (t = ")
 
 
-def _in_fresh_python(code: str, **env) -> str:
+def _in_fresh_python(code: str, **env) -> subprocess.CompletedProcess:
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
                          env=dict(os.environ, PYTHONPATH=str(Path(pcopt.__file__).resolve().parent.parent), **env))
     assert run.returncode == 0, run.stderr
-    return run.stdout + run.stderr
+    return run
 
 
 def test_warm_up_leaves_nothing_to_load_inside_the_timed_run():
@@ -344,14 +344,17 @@ def test_warm_up_leaves_nothing_to_load_inside_the_timed_run():
         "before = signatures(); warm_up('simulate'); warmed = signatures()\n"
         "simulate(builtin_catenary('en50318-2002'), builtin_pantograph('en50318-2002'), Scenario.at_kmh(300))\n"
         "print(sum(before.values()), sum(warmed.values()) > 0, warmed == signatures())\n")
-    assert out.split() == ["0", "True", "True"]
+    assert out.stdout.split() == ["0", "True", "True"]  # stderr may hold the cold-cache note (a fresh checkout)
 
 
 def test_a_cold_cache_is_announced_once(tmp_path):
     code = "from pcopt.cli.jit import announce_compilation, cache_is_cold; print(cache_is_cold()); announce_compilation('study')"
     cold = _in_fresh_python(code, NUMBA_CACHE_DIR=str(tmp_path))  # an empty cache folder: the next run compiles
-    assert cold.splitlines() == ["True", "pcopt study: compiling the simulator on first use (about 20-60 s; cached afterwards)"]
-    assert _in_fresh_python(code).splitlines() == ["False"]  # this checkout's cache (the other tests ran it)
+    assert cold.stdout.splitlines() == ["True"]
+    assert cold.stderr.splitlines() == ["pcopt study: compiling the simulator on first use (about 20-60 s; cached afterwards)"]
+    _in_fresh_python("from pcopt.cli.jit import warm_up; warm_up('study')")  # fills this checkout's cache if empty
+    warm = _in_fresh_python(code)
+    assert (warm.stdout.splitlines(), warm.stderr) == (["False"], "")
 
 
 @pytest.mark.slow
