@@ -172,3 +172,35 @@ def test_an_overlap_line_survives_a_model_file_round_trip(name):
     from pcopt.model.toml_dump import dump
 
     assert toml_io.loads(dump(catenary=builtin_catenary(name))).catenary == builtin_catenary(name)
+
+
+def _wire_heights_at_droppers(mesh, state):
+    """Contact-wire heights (m) at every dropper, each on its own section's wire."""
+    (x1, d1), (x2, d2) = mesh.contact_wires
+    split = np.flatnonzero(np.diff(mesh.dropper_span) < 0)  # the dropper arrays run section after section
+    n1 = int(split[0]) + 1 if len(split) else len(mesh.dropper_x) // 2
+    x = mesh.dropper_x
+    return x, np.concatenate([np.interp(x[:n1], x1, state.q[d1]), np.interp(x[n1:], x2, state.q[d2])]), n1
+
+
+def test_an_irregular_overlap_line_carries_one_realisation_per_wire_at_line_positions():
+    from pcopt.fem.irregularity import height_profile
+    from pcopt.model import Irregularity
+
+    smooth = builtin_catenary("overlap-4span")
+    rough = dataclasses.replace(smooth, irregularity=Irregularity(amplitude=0.003, seed=5, wavelength_min=10.0,
+                                                                  wavelength_max=150.0))
+    mesh, flat = line_static(smooth, 0.25, 1.0)
+    _, bumpy = line_static(rough, 0.25, 1.0)
+    x, z_flat, n1 = _wire_heights_at_droppers(mesh, flat)
+    _, z_rough, _ = _wire_heights_at_droppers(mesh, bumpy)
+    dz = z_rough - z_flat
+    first, second = height_profile(rough, x[:n1], wire=0), height_profile(rough, x[n1:], wire=1)
+    assert np.std(first) > 1e-3 and np.std(second) > 1e-3
+    np.testing.assert_allclose(dz[:n1], first, atol=2e-5)
+    np.testing.assert_allclose(dz[n1:], second, atol=2e-5)
+    assert not np.allclose(second, height_profile(rough, x[n1:], wire=0), atol=1e-4)  # each wire its own
+    _, again = line_static(rough, 0.25, 1.0)
+    np.testing.assert_array_equal(again.q, bumpy.q)  # the same seed gives the same line
+    zero = dataclasses.replace(rough, irregularity=Irregularity(amplitude=0.0))
+    np.testing.assert_array_equal(line_static(zero, 0.25, 1.0)[1].q, flat.q)

@@ -146,9 +146,27 @@ def simulation_summary(result, catenary, pantograph, scenario, *, jit_s: float =
              f"  {'':<17}{'':>4}" + "".join(f"{'pantograph ' + str(i + 1):>14}" for i in range(len(result.pantographs)))]
     for key, label, unit in STAT_ROWS:
         lines.append(f"  {label:<17}{unit:>4}" + "".join(f"{p.stats.as_dict()[key]:14.1f}" for p in result.pantographs))
+    lines.extend(_overlap_rows(result))
     lines.append(f"max uplift at a support: {1e3 * result.max_uplift:.1f} mm")
     lines.append(f"wall time: {result.wall_s:.3f} s (not counting {jit_s:.2f} s to load or compile the simulator)")
     return "\n".join(lines)
+
+
+def _overlap_rows(result) -> list[str]:
+    """An overlap line's windows (mean and std per pantograph), double contact and wrong-section contact."""
+    contacts = [p.overlap for p in result.pantographs]
+    if any(c is None for c in contacts):
+        return []
+    rows = []
+    for window, ranges in (contacts[0].window_ranges or {w: () for w in contacts[0].windows}).items():
+        where = ", ".join(f"{a:.0f}-{b:.0f}" for a, b in ranges)
+        rows.append(f"  {window + ' mean/std':<17}{'N':>4}"
+                    + "".join(f"{f'{c.windows[window].mean:.1f} / {c.windows[window].std:.1f}':>14}" for c in contacts)
+                    + (f"   ({where} m)" if where else ""))
+    rows.append(f"  {'double contact':<17}{'m':>4}" + "".join(f"{c.double_contact_m:14.1f}" for c in contacts))
+    rows.append(f"  {'wrong section':<17}{'':>4}" + "".join(f"{'yes' if c.wrong_section_contact else 'no':>14}"
+                                                               for c in contacts))
+    return rows
 
 
 def validation_table(report) -> str:

@@ -62,13 +62,15 @@ def read_profile(path: str) -> tuple[np.ndarray, np.ndarray]:
     return xs, dzs
 
 
-def height_profile(catenary: Catenary, x: np.ndarray) -> np.ndarray:
-    """dz (m) of ``catenary.irregularity`` at positions ``x`` (m)."""
+def height_profile(catenary: Catenary, x: np.ndarray, *, wire: int = 0) -> np.ndarray:
+    """dz (m) of ``catenary.irregularity`` at positions ``x`` (m along the line) of contact wire
+    ``wire``: on an overlap line each section's wire is a wire of its own, so wire k is the
+    realisation of seed + k (the same profile for every wire when it is read from a CSV)."""
     irr = catenary.irregularity
     if irr.profile_csv is not None:
         xs, dzs = read_profile(irr.profile_csv)
         return np.interp(x, xs, dzs)
     if irr.amplitude == 0.0:
         return np.zeros(len(x))
-    return psd_realisation(x, amplitude=irr.amplitude, seed=irr.seed, wavelength_min=irr.wavelength_min,
+    return psd_realisation(x, amplitude=irr.amplitude, seed=irr.seed + wire, wavelength_min=irr.wavelength_min,
                            wavelength_max=irr.wavelength_max, line_length=catenary.length)

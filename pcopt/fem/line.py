@@ -15,6 +15,7 @@ import numpy as np
 from ..model.overlap import sections
 from .assemble import Assembly
 from .mesh import Mesh, build_mesh
+from .irregularity import height_profile
 from .static import StaticState, dropper_lengths, equilibrium
 
 
@@ -34,9 +35,10 @@ def line_static(catenary, element_length: float, messenger_element_length: float
     lists every section's; dropper and support arrays run section after section (their node
     indices refer to their own section's wires)."""
     parts = []
-    for sec in sections(catenary):
+    for k, sec in enumerate(sections(catenary)):
         mesh = build_mesh(sec.catenary, element_length, messenger_element_length)
-        parts.append((sec, mesh, equilibrium(sec.catenary, mesh, dropper_lengths(sec.catenary, mesh))))
+        dz = None if catenary.irregularity is None else height_profile(catenary, mesh.dropper_x + sec.offset, wire=k)
+        parts.append((sec, mesh, equilibrium(sec.catenary, mesh, dropper_lengths(sec.catenary, mesh, dz=dz))))
     offsets = np.cumsum([0] + [m.n_dof for _, m, _ in parts[:-1]])
     bw = max(m.bandwidth for _, m, _ in parts)
     cat = lambda f: np.concatenate([f(sec, m, st, off) for (sec, m, st), off in zip(parts, offsets)])  # noqa: E731

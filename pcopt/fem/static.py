@@ -107,9 +107,10 @@ def target_heights(catenary: Catenary, mesh: Mesh) -> np.ndarray:
     return h[k] + (h[k + 1] - h[k]) * t - presag
 
 
-def dropper_lengths(catenary: Catenary, mesh: Mesh) -> np.ndarray:
+def dropper_lengths(catenary: Catenary, mesh: Mesh, *, dz: np.ndarray | None = None) -> np.ndarray:
     """Unstretched lengths (m) of all droppers: given, or designed for the pre-sag; with an
-    irregularity, designed again so that the contact wire rests at those heights + dz."""
+    irregularity, designed again so that the contact wire rests at those heights + dz (m, at the
+    droppers; default ``catenary.irregularity`` at ``mesh.dropper_x``)."""
     spans = catenary.span_list()
     given = spans[0].dropper_lengths is not None
     if given:
@@ -119,7 +120,8 @@ def dropper_lengths(catenary: Catenary, mesh: Mesh) -> np.ndarray:
     from .irregularity import height_profile
     nominal = equilibrium(catenary, mesh, lengths, at_rest=False).q[mesh.dof_contact[mesh.dropper_contact_node]] if given \
         else target_heights(catenary, mesh)
-    return design_dropper_lengths(catenary, mesh, nominal + height_profile(catenary, mesh.dropper_x))
+    dz = height_profile(catenary, mesh.dropper_x) if dz is None else dz
+    return design_dropper_lengths(catenary, mesh, nominal + dz)
 
 
 def design_dropper_lengths(catenary: Catenary, mesh: Mesh, target: np.ndarray | None = None) -> np.ndarray:
