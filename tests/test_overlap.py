@@ -165,6 +165,11 @@ def test_the_catenary_plot_draws_both_sections_through_the_overlap(tmp_path):
     fig = plot_catenary(shape, tmp_path / "cat.png")
     labels = [line.get_label() for line in fig.axes[0].get_lines()]
     assert {"contact wire, section 1", "contact wire, section 2", "messenger, section 2"} <= set(labels)
+    p0 = builtin_catenary("overlap-4span").overlap.first_pole
+    detail = plot_catenary(shape, span=p0 + 2).axes[1]  # an overlap span: both wires on droppers
+    assert {"contact wire, section 1", "contact wire, section 2"} <= {ln.get_label() for ln in detail.get_lines()}
+    sags = np.concatenate([c.get_offsets()[:, 1] for c in detail.collections])
+    assert len(sags) == 14 and np.all(np.abs(sags) < 100.0)  # each dropper against its own wire's supports (h1 = 600 mm)
 
 
 @pytest.mark.parametrize("name", ["overlap-4span", "overlap-5span"])

@@ -70,16 +70,28 @@ def _draw_line(ax, shape: StaticShape, supports: np.ndarray) -> None:
 
 
 def _draw_span(ax, shape: StaticShape, a: float, b: float, span: int) -> None:
-    """Contact-wire height relative to the span's supports (mm, negative = below)."""
-    x = np.asarray(shape.x_contact, dtype=float)
-    inside = (x >= a - 1e-9) & (x <= b + 1e-9)
-    z_a, z_b = np.interp([a, b], x, shape.z_contact)
-    support_line = lambda xs: z_a + (z_b - z_a) * (np.asarray(xs) - a) / (b - a)  # noqa: E731
-    ax.plot(x[inside] - a, 1e3 * (shape.z_contact[inside] - support_line(x[inside])), color=DESIGN_COLOUR,
-            linewidth=1.4, label="contact wire")
+    """Contact-wire height relative to the span's supports (mm, negative = below); on an overlap
+    line every section's wire that runs through the span, each relative to its own supports."""
+    wires = shape.section_contact_wires or ((shape.x_contact, shape.z_contact),)
+    chords, lowest = {}, -1.0
+    for k, (x, z) in enumerate(wires):
+        x = np.asarray(x, dtype=float)
+        inside = (x >= a - 1e-9) & (x <= b + 1e-9)
+        if x[0] > a + 1e-9 or x[-1] < b - 1e-9 or inside.sum() < 2:
+            continue  # this section's wire does not run through the whole span
+        z_a, z_b = np.interp([a, b], x, z)
+        chords[k] = (x, np.asarray(z), lambda xs, z_a=z_a, z_b=z_b: z_a + (z_b - z_a) * (np.asarray(xs) - a) / (b - a))
+        label = "contact wire" if len(wires) == 1 else f"contact wire, section {k + 1}"
+        curve = 1e3 * (np.asarray(z)[inside] - chords[k][2](x[inside]))
+        lowest = min(lowest, float(curve.min()))
+        ax.plot(x[inside] - a, curve, color=DESIGN_COLOUR, linewidth=1.4, linestyle="-" if k == 0 else "--", label=label)
     dx = np.asarray(shape.dropper_x, dtype=float)
-    here = (dx > a) & (dx < b)
-    sag = 1e3 * (shape.contact_height_at_droppers[here] - support_line(dx[here]))
+    here = np.flatnonzero((dx > a) & (dx < b))
+    z_d = np.asarray(shape.contact_height_at_droppers, dtype=float)
+    sag = np.empty(len(here))
+    for i, d in enumerate(here):  # each dropper on the wire it holds: the one at its height
+        k = min(chords, key=lambda k: abs(np.interp(dx[d], chords[k][0], chords[k][1]) - z_d[d]))
+        sag[i] = 1e3 * (z_d[d] - chords[k][2](dx[d]))
     slack = np.asarray(shape.dropper_tensions)[here] <= 0.0
     ax.scatter(dx[here][~slack] - a, sag[~slack], color="0.2", s=16, zorder=3, label="dropper (taut)")
     if slack.any():
@@ -89,7 +101,7 @@ def _draw_span(ax, shape: StaticShape, a: float, b: float, span: int) -> None:
                     ha="center", va="top", fontsize=6, color="0.3")
     ax.axhline(0.0, color=BENCHMARK_COLOUR, linewidth=0.6, linestyle="--", label="support height")
     ax.set_xlim(0.0, b - a)
-    low = min(float(sag.min()) if len(sag) else 0.0, -1.0)
+    low = min(float(sag.min()) if len(sag) else 0.0, lowest)
     ax.set_ylim(1.9 * low, 0.35 * abs(low))
     ax.set_xlabel(f"position in span {span} (m)")
     ax.set_ylabel("contact-wire height rel. supports (mm)")
