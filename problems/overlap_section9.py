@@ -10,8 +10,11 @@ heights at droppers 1..4 (and their mirrors) above the chord of the span's suppo
 ``objectives``): "OF" = sigma_c + 5 sigma_o of the ``pantograph`` (default the leading one, as
 the study's figures), or "two" = (sigma_c, sigma_o). Constraints g <= 0: no slack dropper at
 rest, no wrong-section contact, no contact loss over the line (either pantograph), the mean
-force of every pantograph over the line within the EN 50367 AC window. A design the model
-cannot take (a dropper that would push, a diverging run) fails with its reason.
+force of every pantograph over the line within the EN 50367 AC window. A design whose heights
+would need a dropper to push is built with that dropper slack at rest (the catenary's
+``allow_slack_at_rest``, as the study penalised slack rather than discarding the design) and
+simulated: it is infeasible by ``slack_at_rest`` (the number of slack droppers), and its
+objectives tell the driver how good the region is. A diverging run fails with its reason.
 """
 from __future__ import annotations
 
@@ -22,12 +25,13 @@ from pcopt.errors import InputError
 from pcopt.evaluation import Constraint, Objective, Outcome, Variable
 from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
 from pcopt.problem import Problem
-from pcopt.simulator import simulate, static_shape
+from pcopt.simulator import simulate
 from pcopt.standards import mean_force_window
 
 NAMES = ("x1", "x2", "x3", "h_d1", "h_d2", "h_d3", "h_d4", "h1", "h2")
 LOWER = (0.1, 9.1, 20.5, -0.01, -0.015, -0.02, -0.02, 0.1, 0.0)  # the study's p_min
-UPPER = (9.0, 20.4, 32.4, 0.01, 0.015, 0.02, 0.02, 0.7, 0.06)  # the study's p_max
+UPPER = (8.99, 20.4, 32.4, 0.01, 0.015, 0.02, 0.02, 0.7, 0.06)  # the study's p_max, but x1 < 9 m: the first
+# dropper hangs from the stitch wire (18 m, 9 m either side of the support), which must reach past it
 KNOWN = {"catenary": "overlap-4span", "pantograph": "benchmark", "static_uplift": 157.0, "speed_kmh": 300.0,
          "n_pantographs": 2, "pantograph_spacing": 200.0, "objectives": "OF", "pantograph_index": 1,
          "overlap_weight": 5.0}
@@ -35,7 +39,7 @@ KNOWN = {"catenary": "overlap-4span", "pantograph": "benchmark", "static_uplift"
 
 class OverlapSection9(Problem):
     name = "overlap_section9"
-    simulator_version = f"{SIMULATOR_VERSION}/overlap9-1"
+    simulator_version = f"{SIMULATOR_VERSION}/overlap9-2"  # 2: slack droppers at rest simulated, not failed
 
     def __init__(self, *, settings=None):
         super().__init__(settings=settings)
@@ -81,7 +85,7 @@ class OverlapSection9(Problem):
         L = self.catenary.span_length
         positions = (x1, x2, x3, 0.5 * L, L - x3, L - x2, L - x1)
         presag = tuple(-h for h in (*h_d, *reversed(h_d[:3])))
-        return dataclasses.replace(self.catenary, dropper_positions=positions, presag=presag,
+        return dataclasses.replace(self.catenary, dropper_positions=positions, presag=presag, allow_slack_at_rest=True,
                                    overlap=dataclasses.replace(self.catenary.overlap, h1=h1, h2=h2))
 
     def models(self, x, speed_kmh: float):
@@ -90,8 +94,8 @@ class OverlapSection9(Problem):
 
     def _evaluate(self, x) -> Outcome:
         catenary = self.design_catenary(x)
-        n_slack = static_shape(catenary, self.scenario).n_slack
         result = simulate(catenary, self.pantograph, self.scenario)
+        n_slack = result.static.n_slack
         contacts = [p.overlap for p in result.pantographs]
         mine = contacts[self.index].windows
         sigma_c, sigma_o = mine["central"].std, mine["overlap"].std

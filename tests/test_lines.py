@@ -348,3 +348,38 @@ def test_new_fields_give_one_line_errors(table, field, reason):
         loads("[catenary]\nbase = 'simple-400'\n" + table, source="m.toml")
     assert (exc.value.source, exc.value.field) == ("m.toml", field)
     assert reason in exc.value.reason and "\n" not in str(exc.value)
+
+
+def test_a_contact_element_spanning_messenger_and_stitch_nodes_simulates():
+    """A first dropper near the stitch wire's end puts the messenger's and the stitch wire's nodes
+    inside one contact-wire element (nodes are numbered together by position): its element's DOFs
+    span 9 instead of 7, and the contact-force window must hold them (it overflowed before)."""
+    from pcopt.model import Scenario, builtin_pantograph
+    from pcopt.simulator import simulate
+
+    base = builtin_catenary("stitched-400")
+    line = dataclasses.replace(base, n_spans=6, dropper_positions=(8.6,) + base.dropper_positions[1:])
+    assert np.max(np.diff(build_mesh(line, 0.5, 1.0).dof_contact)) == 8
+    result = simulate(line, builtin_pantograph("benchmark"), Scenario.at_kmh(250, analysis_spans=(2, 4)))
+    assert np.isfinite(result.pantographs[0].stats.std) and result.pantographs[0].stats.contact_loss_pct < 5
+
+
+def test_allow_slack_at_rest_leaves_the_pushing_dropper_slack_instead_of_refusing():
+    """A pre-sag whose second dropper sits 2 cm below its neighbours would need it to push: refused
+    by default; with ``allow_slack_at_rest`` that dropper hangs 1 mm slack, the others hold their
+    heights, and the static shape counts it."""
+    base = builtin_catenary("benchmark")
+    n = len(base.dropper_positions)
+    presag = tuple(0.02 if i == 1 else 0.0 for i in range(n))  # m below the support chord
+    line = dataclasses.replace(base, n_spans=4, dropper_lengths=None, presag=presag)
+    with pytest.raises(InputError) as exc:
+        static_shape(line)
+    assert "to push" in exc.value.reason
+    shape = static_shape(dataclasses.replace(line, allow_slack_at_rest=True))
+    slack = shape.dropper_tensions <= 0.0
+    assert shape.n_slack == 4 and np.all(slack.reshape(4, n)[:, 1])  # dropper 2 of every span
+    np.testing.assert_allclose(shape.contact_height_at_droppers[~slack], 0.0, atol=1e-6)  # the others on target
+    assert np.all(shape.contact_height_at_droppers[slack] > -0.02)  # the wire there did not sag to the target
+    flat = dataclasses.replace(line, presag=(0.0,) * n)
+    np.testing.assert_array_equal(static_shape(dataclasses.replace(flat, allow_slack_at_rest=True)).dropper_lengths,
+                                  static_shape(flat).dropper_lengths)  # nothing to leave slack: unchanged

@@ -43,3 +43,22 @@ def test_the_nominal_design_is_feasible_and_its_overlap_term_dominates():
     assert evaluation.constraints[:2] == (0.0, 0.0)
     m = evaluation.metrics
     assert evaluation.objectives[0] == pytest.approx(m["std_central_p1"] + 5 * m["std_overlap_p1"])
+
+
+def test_a_design_that_needs_a_pushing_dropper_is_simulated_slack_and_infeasible():
+    """h_d2 2 cm below h_d1 and h_d3 would need dropper 2 to push: the design is built with it
+    slack at rest (as the study penalised slack), simulated, and infeasible by slack_at_rest."""
+    import math
+
+    problem = make_problem("overlap_section9", {})
+    evaluation = problem.evaluate((6.0, 15.48, 24.18, 0.01, -0.015, 0.02, -0.02, 0.6, 0.035))
+    assert evaluation.status.value == "ok" and not evaluation.feasible
+    assert evaluation.constraints[0] == evaluation.metrics["n_slack"] > 0
+    assert math.isfinite(evaluation.objectives[0])
+
+
+def test_the_catenary_flag_reads_from_a_model_file():
+    from pcopt.model import toml_io
+
+    model = toml_io.loads("[catenary]\nbase = 'overlap-4span'\nallow_slack_at_rest = true\n")
+    assert model.catenary.allow_slack_at_rest is True

@@ -43,6 +43,17 @@ def contact_shape(x_nodes, x, dof_contact):
 
 
 @njit(cache=True)
+def _widest_element(dof_contact, wire_start):
+    """The largest g[3] - g[0] of a contact-wire element (at least 7): nodes of all wires are numbered
+    together by position, so messenger and stitch-wire nodes may lie inside a contact element."""
+    widest = 7
+    for w in range(len(wire_start) - 1):
+        for i in range(wire_start[w], wire_start[w + 1] - 1):
+            widest = max(widest, dof_contact[i + 1] + 1 - dof_contact[i])
+    return widest
+
+
+@njit(cache=True)
 def _small_matvec(A, x):
     out = np.zeros(A.shape[0])
     for i in range(A.shape[0]):
@@ -126,7 +137,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
         pv[bw + i] = a0 * u[i] + a2 * v[i] + a[i]
         qv[bw + i] = a1 * u[i] + v[i]
     u_lin = np.empty(n)
-    width = 2 * pad + 8
+    width = 2 * pad + 1 + _widest_element(dof_contact, wire_start)
     zp = np.zeros((n_c, width))
     zp_lo = np.full(n_c, -1, dtype=np.int64)
     win_lo = np.full(n_c, -1, dtype=np.int64)

@@ -18,6 +18,8 @@ from . import band
 from .assemble import Assembly, assemble, constrain
 from .mesh import Mesh
 
+SLACK_AT_REST = 1e-3  # m, how slack a dropper is left when its target would need it to push (allow_slack_at_rest)
+
 
 @dataclass(frozen=True, kw_only=True)
 class StaticState:
@@ -129,20 +131,26 @@ def design_dropper_lengths(catenary: Catenary, mesh: Mesh, target: np.ndarray | 
     dropper; default the pre-sag's :func:`target_heights`), with the design tensions."""
     target = target_heights(catenary, mesh) if target is None else target
     lengths = np.full(len(mesh.dropper_x), 0.8 * catenary.encumbrance)
+    held = np.ones(len(lengths), dtype=bool)  # droppers holding their target (the others are left slack)
     for _ in range(3):  # dropper self-weight depends (weakly) on the lengths
         asm = assemble(catenary, mesh, lengths, at_rest=False)
         sup_dofs, sup_values = _support_conditions(catenary, asm)
         dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
-        dofs = np.concatenate([sup_dofs, dc])
-        values = np.concatenate([sup_values, target])
-        q, reactions = solve_dirichlet(asm.K_wire, asm.gravity, dofs, values)
-        tensions = reactions[len(sup_dofs):]
-        bad = np.flatnonzero(tensions <= 0.0)
-        if len(bad):
-            j = int(bad[0])
-            raise InputError(field=_presag_field(catenary, mesh, j), reason=f"this pre-sag needs dropper "
-                             f"{int(mesh.dropper_span_index[j]) + 1} to push "
-                             f"({tensions[bad[0]]:.1f} N): no tension-only dropper can hold it")
+        while True:
+            dofs = np.concatenate([sup_dofs, dc[held]])
+            values = np.concatenate([sup_values, target[held]])
+            q, reactions = solve_dirichlet(asm.K_wire, asm.gravity, dofs, values)
+            tensions = np.zeros(len(lengths))
+            tensions[held] = reactions[len(sup_dofs):]
+            bad = np.flatnonzero(held & (tensions <= 0.0))
+            if not len(bad):
+                break
+            if not catenary.allow_slack_at_rest:
+                j = int(bad[0])
+                raise InputError(field=_presag_field(catenary, mesh, j), reason=f"this pre-sag needs dropper "
+                                 f"{int(mesh.dropper_span_index[j]) + 1} to push "
+                                 f"({tensions[j]:.1f} N): no tension-only dropper can hold it")
+            held[bad[np.argmin(tensions[bad])]] = False  # the one pushing hardest goes slack; solve again
         f = asm.gravity.copy()
         np.add.at(f, dm, -tensions)
         q, _ = solve_dirichlet(asm.K_wire, f, dofs, values)
@@ -152,6 +160,7 @@ def design_dropper_lengths(catenary: Catenary, mesh: Mesh, target: np.ndarray | 
         else:
             ea = catenary.dropper_axial_stiffness
             lengths = ea * stretched / (ea + tensions)
+        lengths[~held] = stretched[~held] + SLACK_AT_REST
     short = np.flatnonzero(lengths <= 0.0)
     if len(short):
         raise InputError(field=_presag_field(catenary, mesh, int(short[0])), reason="the messenger sags below the contact wire there: "

@@ -174,6 +174,8 @@ class Catenary:
     dropper_damping: RayleighDamping | None = None  # None: the catenary-wide damping
     tension_efficiency: float = 1.0  # eta: wire tension at rest is eta * T (tensioning device)
     tension_only_droppers: bool = True  # False: droppers also push (a bilateral spring), for comparison
+    allow_slack_at_rest: bool = False  # True: a dropper the pre-sag would need to push is left slack at rest
+    # (1 mm, the contact wire then misses that target) instead of refusing the line; static n_slack counts it
     spans: tuple[Span, ...] | None = None  # span by span, instead of n_spans copies of one span
     support_heights: tuple[float, ...] | None = None  # m, contact wire at each support above nominal (n_spans + 1)
     stitch_wire: StitchWire | None = None
