@@ -233,7 +233,20 @@ def motion_series(excitation: Excitation, *, speed: float, x_start: float,
 
 def base_motion(excitation: Excitation, *, lateral_offset: float, x0: np.ndarray, speed: float, dt: float,
                 n_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """(z_b, ż_b) of each pantograph's base at rows k = 0..n_steps (t = k dt), each (n_p, n_steps + 1)."""
+    """(z_b, ż_b) of each pantograph's base at rows k = 0..n_steps (t = k dt), each (n_p, n_steps + 1):
+    z_b = z + α y at lateral position y (m, + left: a positive roll α raises the left side)."""
+    return _rows(excitation, lambda z, alpha: z + lateral_offset * alpha, x0=x0, speed=speed, dt=dt, n_steps=n_steps)
+
+
+def roll_motion(excitation: Excitation, *, x0: np.ndarray, speed: float, dt: float,
+                n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(α, α̇) in rad and rad/s of each pantograph's base at rows k = 0..n_steps, each (n_p, n_steps + 1)."""
+    return _rows(excitation, lambda z, alpha: alpha, x0=x0, speed=speed, dt=dt, n_steps=n_steps)
+
+
+def _rows(excitation: Excitation, series, *, x0: np.ndarray, speed: float, dt: float,
+          n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """A cubic spline through ``series(z, α)`` and its time derivative where each pantograph is at t = k dt."""
     import numpy as np
 
     from scipy.interpolate import CubicSpline
@@ -247,7 +260,7 @@ def base_motion(excitation: Excitation, *, lateral_offset: float, x0: np.ndarray
         unit = "s" if axis == "time_s" else "m"
         raise InputError(field="excitation", reason=f"{excitation.spec}: {axis} covers {s[0]:g}-{s[-1]:g} {unit}, "
                          f"the run needs {where.min():g}-{where.max():g} {unit}")
-    spline = CubicSpline(s, z + lateral_offset * alpha)
+    spline = CubicSpline(s, series(z, alpha))
     return spline(where), rate * spline(where, 1)
 
 

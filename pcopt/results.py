@@ -79,6 +79,25 @@ class PantographResult:
     force_per_wire: np.ndarray | None = None  # N, (n_samples, n_contact_wires) raw force on each contact wire
     # (None: a line with one contact wire, where it is force_raw)
     overlap: "OverlapContact | None" = None  # windows and double contact (overlap lines only)
+    heads: tuple["HeadResult", ...] = ()  # each head of a multi-head pantograph (force_raw etc. are their sum)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HeadResult:
+    """The contact force of one head of a multi-head pantograph."""
+
+    name: str  # its stage's name
+    wire: int | None  # the contact wire it is assigned to (0 the catenary's, 1 its parallel's), None: every one
+    force_raw: np.ndarray  # N, the sum of its contact pairs
+    force_filtered: np.ndarray  # N
+    stats: ContactForceStats  # over the analysis section
+    # first contact when raised to the wire (pcopt.fem.raising: at rest 50 mm below it, the first 1 s)
+    raising_peak: float | None = None  # N, largest filtered contact force
+    raising_peak_raw: float | None = None  # N, largest raw contact force
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "wire": self.wire, **self.stats.as_dict(), "raising_peak": self.raising_peak,
+                "raising_peak_raw": self.raising_peak_raw}
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -32,7 +32,7 @@ NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally
 
 
 def _static(catenary: Catenary, scenario: Scenario):
-    if catenary.overlap is not None:
+    if catenary.overlap is not None or catenary.parallel is not None:
         from .fem.line import line_static
 
         return line_static(catenary, scenario.element_length, scenario.messenger_element_length)
@@ -49,7 +49,7 @@ def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
                        dropper_tensions=state.dropper_tensions, contact_height_at_droppers=state.q[dc],
                        support_x=mesh.support_x, steady_arm_force=state.steady_arm_force, dropper_top=state.q[dm],
                        stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)),
-                       **({} if catenary.overlap is None else _section_wires(mesh, state)))
+                       **({} if catenary.overlap is None and catenary.parallel is None else _section_wires(mesh, state)))
 
 
 def _section_wires(mesh, state: StaticState) -> dict:
@@ -117,7 +117,9 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     """
     start = time.perf_counter()
     v, dt = scenario.speed, scenario.dt
-    c = catenary.wave_speed()
+    c = catenary.wave_speed() if catenary.parallel is None else min(catenary.wave_speed(), catenary.parallel.wave_speed())
+    if catenary.parallel is not None:
+        _check_wires_assigned(pantograph)
     if v >= c:
         raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
@@ -148,17 +150,18 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     # head reference: static contact-wire height at a support, pressed in by the static uplift (shared by the
     # contact wires the head rests on there)
     wires = mesh.contact_wires
-    n_start = sum(1 for x, _ in wires if x[0] <= x_start <= x[-1])
-    z_ref = float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]) \
-        + pantograph.static_uplift / (scenario.contact_stiffness * n_start)
+    head_refs = _head_references(pantograph, mesh, state, x_start, scenario.contact_stiffness)
+    z_ref = float(head_refs[-1])
     n_steps = int(math.ceil((x_end - x_start) / (v * dt)))
     base = _base_motion(scenario, pantograph, x0, n_steps)
+    roll = _roll_rows(scenario, pantograph, x0, n_steps)
+    lift = None if base is None else (base[:, 0, 1] if roll is None else _rigid_lift(pantograph, base, roll))
     init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers,
-                         contact_wires=wires, base_offset=None if base is None else base[:, 0, 1])
+                         contact_wires=wires, base_offset=lift, head_z_ref=head_refs)
     Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
     n_w = len(wires)
-    force = np.zeros((n_steps + 1, n_p * n_w))  # per contact pair, pantograph-major (heads.every_wire_pairs)
+    force = np.zeros((n_steps + 1, len(init.force)))  # per contact pair, pantograph-major (heads.contact_pairs)
     xs = np.zeros((n_steps + 1, n_p))
     force[0], xs[0] = init.force, x0
     dropper = np.zeros((n_steps + 1, n_d))
@@ -184,12 +187,12 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                     stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
                     response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
     pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1,
-                      n_wires=n_w, base=base)
+                      n_wires=n_w, base=base, head_z_ref=head_refs, roll=roll)
     n_s = len(pantograph.stages)
     run = State(u=u, v=vel, a=acc, y=y, yv=yv, ya=ya, active=init.active.copy(), slack=init.slack.copy(),
                 stop=np.zeros((n_p, n_s), dtype=np.int64), extending=np.zeros((n_p, n_s), dtype=bool))
     travel, stop_force = np.zeros((n_steps + 1, n_p, n_s)), np.zeros((n_steps + 1, n_p, n_s))
-    travel[0] = np.diff(y, axis=1, prepend=0.0 if base is None else base[:, :1, 1])
+    travel[0] = _start_travel(pantograph, y, base, roll)
     bad = integrate(cat, Newmark(a0=a0, a1=a1, a2=a2, dt=float(dt)), drop, pans, run,
                     Outputs(force=force, x=xs, dropper=dropper, uplift=uplift, stage_travel=travel,
                             stop_force=stop_force), n_steps)
@@ -199,11 +202,16 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
         raise SimulationError("the time integration diverged (non-finite or runaway state); " + divergence_causes(
                               speed_ratio=v / c, static_uplift_n=pantograph.static_uplift, dt=dt),
                               time=bad * dt, position=float(x0[-1] + v * bad * dt))
+    raising = None if len(pantograph.head_indices) < 2 else _raising(
+        cat, Newmark(a0=a0, a1=a1, a2=a2, dt=float(dt)), drop, pans, pan,
+        (state.dropper_elongation < 0.0) & catenary.tension_only_droppers, lift)
     t = np.arange(n_steps + 1) * dt
     results = []
     for p in range(n_p):
-        per_wire = force[:, p * n_w: (p + 1) * n_w]
-        raw = per_wire[:, 0].copy() if n_w == 1 else per_wire.sum(axis=1)
+        mine = pans.pair_pantograph == p
+        per_wire = np.stack([force[:, mine & (pans.pair_wire == w)].sum(axis=1) for w in range(n_w)], axis=1) \
+            if n_w > 1 else force[:, mine]
+        raw = per_wire[:, 0].copy() if n_w == 1 and np.count_nonzero(mine) == 1 else force[:, mine].sum(axis=1)
         filtered = metrics.lowpass(raw, dt, scenario.filter_cutoff)
         inside = (xs[:, p] >= section[0]) & (xs[:, p] <= section[1])
         results.append(PantographResult(time=t, position=xs[:, p].copy(), force_raw=raw.copy(),
@@ -211,6 +219,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                                         stats=metrics.contact_force_stats(raw, filtered, inside),
                                         stage_travel=travel[:, p].copy(), stop_force=stop_force[:, p].copy(),
                                         force_per_wire=None if n_w == 1 else per_wire.copy(),
+                                        heads=_head_results(pantograph, pans, force, p, dt, scenario, inside,
+                                                            raising),
                                         overlap=None if catenary.overlap is None else _overlap_contact(
                                             catenary, xs[:, p], raw, filtered, per_wire, v * dt)))
     in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
@@ -245,10 +255,89 @@ def _base_motion(scenario: Scenario, pantograph: Pantograph, x0: np.ndarray, n_s
         return None
     from .excitation import base_motion
 
-    zb, vb = base_motion(scenario.excitation, lateral_offset=pantograph.lateral_offset, x0=x0,
+    zb, vb = base_motion(scenario.excitation, lateral_offset=pantograph.lateral_positions[0], x0=x0,
                          speed=scenario.speed, dt=scenario.dt, n_steps=n_steps)
     first = pantograph.stages[0]
     return np.stack([first.stiffness * zb + first.damping * vb, zb, vb], axis=-1)
+
+
+def _check_wires_assigned(pantograph: Pantograph) -> None:
+    for head in pantograph.heads:
+        if head.wire is None:
+            raise InputError(field=f"pantograph.stages.{head.name}.wire", reason="on a catenary with a parallel line "
+                             "every head names its contact wire (0: the catenary's, 1: the parallel one's)")
+
+
+def _head_references(pantograph: Pantograph, mesh, state: StaticState, x_start: float, k_contact: float) -> np.ndarray:
+    """m, each head's reference height: its wire's static height at the first support, pressed in by the
+    head's share of the static uplift (shared by the wires an unassigned head rests on there)."""
+    from .fem.heads import head_reference
+
+    return head_reference(pantograph, mesh.contact_wires, state.q,
+                          float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]), x_start, k_contact)
+
+
+def _roll_rows(scenario: Scenario, pantograph: Pantograph, x0: np.ndarray, n_steps: int) -> np.ndarray | None:
+    """The kernels' rows of the links the base roll moves (see :class:`bundles.Pantographs`), None when none does."""
+    if scenario.excitation is None or all(s.lateral_offset == 0.0 for s in pantograph.stages[1:]):
+        return None
+    from .excitation import roll_motion
+    from .fem.heads import roll_rows
+
+    alpha, rate = roll_motion(scenario.excitation, x0=x0, speed=scenario.speed, dt=scenario.dt, n_steps=n_steps)
+    return roll_rows(pantograph, alpha, rate)
+
+
+def _rigid_lift(pantograph: Pantograph, base: np.ndarray, roll: np.ndarray) -> np.ndarray:
+    """(n_p, n_s) m, every stage's rigid offset at the start: the base at the first stage plus the rolled links."""
+    lift = np.zeros(roll.shape[::2])
+    for i, j in enumerate(pantograph.parents):
+        lift[:, i] = (base[:, 0, 1] if j < 0 else lift[:, j]) + roll[:, 0, i, 1]
+    return lift
+
+
+def _start_travel(pantograph: Pantograph, y: np.ndarray, base: np.ndarray | None, roll: np.ndarray | None) -> np.ndarray:
+    """(n_p, n_s) m, link travel at the start (as the kernels report it)."""
+    parents = pantograph.parents
+    if parents == tuple(range(-1, len(parents) - 1)) and roll is None:  # a chain
+        return np.diff(y, axis=1, prepend=0.0 if base is None else base[:, :1, 1])
+    out = np.empty_like(y)
+    for i, j in enumerate(parents):
+        below = (0.0 if base is None else base[:, 0, 1]) if j < 0 else y[:, j]
+        out[:, i] = y[:, i] - below - (0.0 if roll is None else roll[:, 0, i, 1])
+    return out
+
+
+def _raising(cat, scheme, drop, pans, pan, slack_at_rest, lift) -> np.ndarray:
+    """Contact force of every pair in the raising run (pcopt.fem.raising)."""
+    from .fem.raising import RAISING_GAP, raising_forces
+
+    force, bad = raising_forces(cat, scheme, drop, pans, pan, slack_at_rest, lift)
+    if bad >= 0:
+        raise SimulationError(f"the raising run (heads {RAISING_GAP * 1e3:g} mm below their wires at rest) diverged",
+                              time=bad * scheme.dt)
+    return force
+
+
+def _head_results(pantograph: Pantograph, pans, force: np.ndarray, p: int, dt: float, scenario: Scenario,
+                  inside: np.ndarray, raising: np.ndarray | None):
+    """Each head's contact force of pantograph p (multi-head pantographs; () for one head), with the
+    peak of its first contact in the ``raising`` run."""
+    if len(pantograph.head_indices) < 2:
+        return ()
+    from .results import HeadResult
+
+    out = []
+    for stage, h in zip(pantograph.heads, pantograph.head_indices):
+        pairs = (pans.pair_pantograph == p) & (pans.pair_head == h)
+        raw = force[:, pairs].sum(axis=1)
+        filtered = metrics.lowpass(raw, dt, scenario.filter_cutoff)
+        rise = raising[:, pairs].sum(axis=1)
+        out.append(HeadResult(name=stage.name, wire=stage.wire, force_raw=raw, force_filtered=filtered,
+                              stats=metrics.contact_force_stats(raw, filtered, inside),
+                              raising_peak=float(np.max(metrics.lowpass(rise, dt, scenario.filter_cutoff))),
+                              raising_peak_raw=float(np.max(rise))))
+    return tuple(out)
 
 
 def _dropper_windows(keff: np.ndarray, dropper_dofs: np.ndarray, pad: int):

@@ -27,7 +27,8 @@ def solve_rigid(gaps: list[float], pair_pantograph: list[int]) -> tuple[np.ndarr
     matrices = pantograph_matrices(pan, 80.0, a0, a1)
     n_p, n_c, n_s = max(pair_pantograph) + 1, len(gaps), len(pan.stages)
     pans = matrices.bundle(x0=np.zeros(n_p), speed=0.0, z_ref=0.0, k_contact=K_C, rate_per_travel=a1)._replace(
-        pair_pantograph=np.array(pair_pantograph, dtype=np.int64), pair_wire=np.arange(n_c, dtype=np.int64))
+        pair_pantograph=np.array(pair_pantograph, dtype=np.int64), pair_wire=np.arange(n_c, dtype=np.int64),
+        pair_head=np.full(n_c, n_s - 1, dtype=np.int64), pair_z_ref=np.zeros(n_c))
     drop = Droppers(np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0), np.empty(0), np.zeros((0, 1)),
                     np.empty(0, np.int64), True)
     pred = StepPredictor(np.tile(np.arange(4, dtype=np.int64), (n_c, 1)), np.full((n_c, 4), 0.25), np.zeros((n_c, 8)),

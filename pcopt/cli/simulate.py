@@ -123,9 +123,16 @@ def simulation_json(result, *, jit_s: float = 0.0) -> dict:
     wave = result.wave.as_dict()
     wave = {"wave_speed_kmh": wave.pop("wave_speed") / KMH, **wave}
     return {"speed_kmh": round(result.speed / KMH, 9), "wall_s": result.wall_s, "jit_s": jit_s,
-            "pantographs": [p.stats.as_dict() if p.overlap is None else {**p.stats.as_dict(), **p.overlap.as_dict()}
-                            for p in result.pantographs],
+            "pantographs": [_pantograph_json(p) for p in result.pantographs],
             "max_uplift_mm": 1e3 * result.max_uplift, "wave": wave}
+
+
+def _pantograph_json(p) -> dict:
+    """One pantograph's entry: its statistics, an overlap's windows, a multi-head pantograph's heads."""
+    out = p.stats.as_dict() if p.overlap is None else {**p.stats.as_dict(), **p.overlap.as_dict()}
+    if p.heads:
+        out["heads"] = [h.as_dict() for h in p.heads]
+    return out
 
 
 STAT_ROWS = (("mean", "mean", "N"), ("std", "std (N-1)", "N"), ("stat_max", "statistical max", "N"),
@@ -141,14 +148,29 @@ def simulation_summary(result, catenary, pantograph, scenario, *, jit_s: float =
              f"speed {result.speed / KMH:.1f} km/h;  wave speed {wave.wave_speed / KMH:.1f} km/h (v/c = {wave.speed_ratio:.3f}), "
              f"C_r = {wave.reflection:.3f}, alpha = {wave.doppler:.3f}, gamma = {wave.amplification:.3f}",
              f"contact force filtered at {scenario.filter_cutoff:g} Hz over {first:.1f}-{last:.1f} m",
-             *([f"base excitation {scenario.excitation.spec} (head at lateral offset {pantograph.lateral_offset:g} m)"]
+             *([f"base excitation {scenario.excitation.spec} ({_lateral_note(pantograph)})"]
                if scenario.excitation is not None else []),
              f"  {'':<17}{'':>4}" + "".join(f"{'pantograph ' + str(i + 1):>14}" for i in range(len(result.pantographs)))]
     for key, label, unit in STAT_ROWS:
         lines.append(f"  {label:<17}{unit:>4}" + "".join(f"{p.stats.as_dict()[key]:14.1f}" for p in result.pantographs))
+    for i, p in enumerate(result.pantographs):
+        if p.heads:  # a multi-head pantograph: its heads side by side (the columns above are their sum)
+            lines.append(f"  pantograph {i + 1} per head{'':>5}" + "".join(
+                f"{h.name + ' (wire ' + str(h.wire) + ')':>22}" for h in p.heads))
+            for key, label, unit in STAT_ROWS:
+                lines.append(f"  {label:<17}{unit:>4}{'':>8}" + "".join(f"{h.stats.as_dict()[key]:22.1f}" for h in p.heads))
     lines.append(f"max uplift at a support: {1e3 * result.max_uplift:.1f} mm")
     lines.append(f"wall time: {result.wall_s:.3f} s (not counting {jit_s:.2f} s to load or compile the simulator)")
     return "\n".join(lines)
+
+
+def _lateral_note(pantograph) -> str:
+    """Where the roll acts: the head's lateral offset, or each head's lateral position (m, + left)."""
+    if len(pantograph.head_indices) < 2:
+        return f"head at lateral offset {pantograph.lateral_offset:g} m"
+    y = pantograph.lateral_positions
+    return "heads at lateral positions " + ", ".join(f"{pantograph.stages[h].name} {y[h]:+g} m"
+                                                     for h in pantograph.head_indices) + " (+ left)"
 
 
 def validation_table(report) -> str:

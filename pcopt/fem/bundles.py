@@ -53,7 +53,8 @@ class Droppers(NamedTuple):
 
 
 class Pantographs(NamedTuple):
-    """Identical condensed lumped-mass pantographs (stages from the roof up; the last is the head)."""
+    """Identical condensed lumped-mass pantographs (a tree of stages from the roof up, see
+    pcopt.model.pantograph; a chain's last stage is its head)."""
 
     Kinv: np.ndarray  # (n_s, n_s) inverse of the chain's K + a0 M + a1 C
     M: np.ndarray  # (n_s, n_s) kg
@@ -66,6 +67,10 @@ class Pantographs(NamedTuple):
     # contact pairs (pantograph head, contact wire): the contact unknowns, each unilateral, forces adding on the head
     pair_pantograph: np.ndarray  # (n_c,) int, pantograph of each pair
     pair_wire: np.ndarray  # (n_c,) int, contact wire of each pair (touched wherever the head is over it)
+    pair_head: np.ndarray  # (n_c,) int, stage index of each pair's head
+    pair_z_ref: np.ndarray  # (n_c,) m, reference height of the pair's head (its wire's static height at a support, pressed in)
+    heads: np.ndarray  # (n_h,) int, stage indices of the heads
+    parent: np.ndarray  # (n_s,) int, stage each stage stands on, -1 = the base
     # stage links (stage i on stage i - 1, the roof below the first); travel from the working position
     stage_response: np.ndarray  # (n_s, n_s) column i: displacements under a unit force pair on link i
     stage_compliance: np.ndarray  # (n_s, n_s) link travel under unit link force pairs
@@ -81,6 +86,10 @@ class Pantographs(NamedTuple):
     # prescribed base motion (pcopt.excitation), row k at t = k dt: [k1 z_b + c1 dz_b/dt (N), z_b (m), dz_b/dt (m/s)]
     base: np.ndarray  # (n_p, n_steps + 1, 3); (n_p, 0, 3) when not excited
     excited: bool  # False: the roof is fixed (base not read)
+    # base roll through stage lateral offsets (a head beside the frame), [p, k, i]: [force on stage i from the
+    # rolled links (N), link i's prescribed offset alpha * lateral offset (m)]
+    roll: np.ndarray  # (n_p, n_steps + 1, n_s, 2); (n_p, 0, n_s, 2) when no link rolls
+    rolled: bool  # False: roll not read (no stage above the first has a lateral offset, or no excitation)
 
 
 class State(NamedTuple):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .heads import head_force
+from .heads import head_push
 from .links import link_rows, list_links, update_links
 
 MAX_ITERATIONS = 60
@@ -54,8 +54,6 @@ def solve_active_set(pred, pans, drop, state, corr):
     d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
                                       drop.response, drop.response_lo)
     tension_only, k_contact = drop.tension_only, pans.k_contact
-    head = pans.Kinv.shape[0] - 1
-    ghh = pans.Kinv[head, head]
     active, slack, lam, s = state.active, state.slack, corr.contact, corr.dropper
     pair_p = pans.pair_pantograph
     n_c, n_d = len(cp), len(d_c)
@@ -90,12 +88,12 @@ def solve_active_set(pred, pans, drop, state, corr):
                 lo = zp_lo[ak] if ak >= 0 else Zd_lo[-ak - 1]
                 if ai >= 0:
                     A[i, k] = _seen_by_contact(z, lo, gs[ai], Ns[ai])
-                    if ak >= 0 and ak != ai and pair_p[ak] == pair_p[ai]:  # the same head: pushed down together
-                        A[i, k] += ghh
+                    if ak >= 0 and ak != ai and pair_p[ak] == pair_p[ai]:  # the same pantograph: pushed down together
+                        A[i, k] += pans.Kinv[pans.pair_head[ai], pans.pair_head[ak]]
                 else:
                     A[i, k] = _seen_by_dropper(z, lo, d_c[-ai - 1], d_m[-ai - 1])
             if ai >= 0:
-                A[i, i] += 1.0 / k_contact + ghh
+                A[i, i] += 1.0 / k_contact + pans.Kinv[pans.pair_head[ai], pans.pair_head[ai]]
                 b[i] = cp[ai]
             else:
                 j = -ai - 1
@@ -134,7 +132,7 @@ def solve_active_set(pred, pans, drop, state, corr):
         changed = False
         for c in range(n_c):
             p = pair_p[c]
-            pen = cp[c] - head_force(pans, lam, p) * ghh
+            pen = cp[c] - head_push(pans, lam, c)
             if nonlinear:
                 for i in range(n_s):
                     f = corr.stop[p, i] + corr.damper[p, i]

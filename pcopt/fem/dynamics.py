@@ -20,7 +20,7 @@ from numba import njit
 from . import band
 from .bundles import Corrections, Droppers, StepPredictor
 from .corrections import solve_active_set
-from .heads import head_force
+from .heads import stage_contact_force
 
 
 @njit(cache=True)
@@ -60,6 +60,9 @@ def _pantograph_predictor(pans, scheme, state, p, y_lin, pred, row):
     rp = pans.force + _small_matvec(pans.M, a0 * y + a2 * yv + ya) + _small_matvec(pans.C, a1 * y + yv)
     if pans.excited:
         rp[0] += pans.base[p, row, 0]
+    if pans.rolled:  # links whose lower end the base roll moves (a head beside the frame)
+        for i in range(len(rp)):
+            rp[i] += pans.roll[p, row, i, 0]
     y_lin[:] = _small_matvec(pans.Kinv, rp)
     if pans.nonlinear:
         below_y, below_v = (pans.base[p, row, 1], pans.base[p, row, 2]) if pans.excited else (0.0, 0.0)
@@ -77,7 +80,9 @@ def _pantograph_update(pans, scheme, state, corr, p, y_lin, out, row):
     Returns the head displacement (m)."""
     a0, a2, dt = scheme.a0, scheme.a2, scheme.dt
     head = len(y_lin) - 1
-    y_new = y_lin - head_force(pans, corr.contact, p) * pans.Kinv[:, head]
+    y_new = y_lin.copy()
+    for h in pans.heads:
+        y_new -= stage_contact_force(pans, corr.contact, p, h) * pans.Kinv[:, h]
     if pans.nonlinear:
         for i in range(len(y_lin)):
             f = corr.stop[p, i] + corr.damper[p, i]
@@ -88,11 +93,11 @@ def _pantograph_update(pans, scheme, state, corr, p, y_lin, out, row):
     yv += 0.5 * dt * (ya + an)
     ya[:] = an
     y[:] = y_new
-    below = pans.base[p, row, 1] if pans.excited else 0.0
+    base = pans.base[p, row, 1] if pans.excited else 0.0
     for i in range(len(y_new)):
-        out.stage_travel[row, p, i] = y_new[i] - below
+        below = base if pans.parent[i] < 0 else y_new[pans.parent[i]]
+        out.stage_travel[row, p, i] = y_new[i] - below - (pans.roll[p, row, i, 1] if pans.rolled else 0.0)
         out.stop_force[row, p, i] = corr.stop[p, i]
-        below = y_new[i]
     return y_new[head]
 
 
@@ -113,11 +118,10 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
     d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
                                       drop.response, drop.response_lo)
     tension_only = drop.tension_only
-    x0, speed, z_ref = pans.x0, pans.speed, pans.z_ref
+    x0, speed = pans.x0, pans.speed
     u, v, a = state.u, state.v, state.a
     out_force, out_x, out_dropper, out_uplift = out.force, out.x, out.dropper, out.uplift
     n, n_p, n_d, n_s, n_c = len(u), len(x0), len(d_c), pans.M.shape[0], len(pair_p)
-    head = n_s - 1
     bw = lrow.shape[1] - 1
     pv = np.zeros(n + 2 * bw)
     qv = np.zeros(n + 2 * bw)
@@ -169,7 +173,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps):
             w = 0.0
             for k in range(4):
                 w += N[k] * (q_static[g[k]] + u_lin[g[k]])
-            cp[c] = z_ref + y_lin[p, head] - w
+            cp[c] = pans.pair_z_ref[c] + y_lin[p, pans.pair_head[c]] - w
         for j in range(n_d):
             dlin[j] = u_lin[d_m[j]] - u_lin[d_c[j]]
         ok = solve_active_set(pred, pans, drop, state, corr)

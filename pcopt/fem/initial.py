@@ -11,7 +11,7 @@ from . import band
 from .assemble import Assembly, constrain
 from .bundles import Pantographs
 from .dynamics import contact_shape
-from .heads import every_wire_pairs
+from .heads import contact_pairs
 from .mesh import Mesh
 from .static import StaticState
 
@@ -36,48 +36,76 @@ class PantographMatrices:
     extra_damping_extension: np.ndarray  # (n_s,) N s/m, extension coefficient minus the symmetric damping
     extra_damping_compression: np.ndarray  # (n_s,) N s/m
     nonlinear: bool  # any stop or direction-dependent damper
+    parent: tuple[int, ...] = ()  # stage each stage stands on, -1 = the base (default: a chain)
+    heads: tuple[int, ...] = ()  # stage indices of the heads (default: the last stage)
+    head_wires: tuple[int | None, ...] = ()  # each head's contact wire, None = every wire it is over
+
+    def __post_init__(self) -> None:
+        n = self.M.shape[0]
+        if not self.parent:
+            object.__setattr__(self, "parent", tuple(range(-1, n - 1)))
+        if not self.heads:
+            object.__setattr__(self, "heads", (n - 1,))
+        if not self.head_wires:
+            object.__setattr__(self, "head_wires", (None,) * len(self.heads))
 
     def bundle(self, *, x0: np.ndarray, speed: float, z_ref: float, k_contact: float,
-               rate_per_travel: float, n_wires: int = 1, base: np.ndarray | None = None) -> Pantographs:
-        """The kernels' view of ``len(x0)`` such pantographs, each head paired with every one of
-        ``n_wires`` contact wires (see :class:`bundles.Pantographs`); ``base`` the (n_p, n_steps + 1, 3)
-        prescribed base motion, or None for a fixed roof."""
-        pair_p, pair_w = every_wire_pairs(len(x0), n_wires)
+               rate_per_travel: float, n_wires: int = 1, base: np.ndarray | None = None,
+               head_z_ref: np.ndarray | None = None, roll: np.ndarray | None = None) -> Pantographs:
+        """The kernels' view of ``len(x0)`` such pantographs, each head paired with its wire or every
+        one of ``n_wires`` contact wires (see :class:`bundles.Pantographs`, :func:`heads.contact_pairs`);
+        ``base`` the (n_p, n_steps + 1, 3) prescribed base motion, or None for a fixed roof;
+        ``head_z_ref`` (n_h,) m each head's reference height (default ``z_ref`` for all); ``roll``
+        the (n_p, n_steps + 1, n_s, 2) rows of the rolled links, or None."""
+        pair_p, pair_w, pair_h = contact_pairs(self.heads, self.head_wires, len(x0), n_wires)
+        refs = np.full(len(self.heads), float(z_ref)) if head_z_ref is None else np.asarray(head_z_ref, float)
+        pair_z = refs[np.searchsorted(np.asarray(self.heads), pair_h)]
         excited = base is not None
         base = np.zeros((len(x0), 0, 3)) if base is None else np.ascontiguousarray(base, dtype=float)
+        n_s = self.M.shape[0]
+        rolled = roll is not None
+        roll = np.zeros((len(x0), 0, n_s, 2)) if roll is None else np.ascontiguousarray(roll, dtype=float)
         return Pantographs(Kinv=self.Kinv, M=self.M, C=self.C, force=self.force, x0=np.asarray(x0, float),
                            speed=float(speed), z_ref=float(z_ref), k_contact=float(k_contact),
-                           pair_pantograph=pair_p, pair_wire=pair_w,
+                           pair_pantograph=pair_p, pair_wire=pair_w, pair_head=pair_h, pair_z_ref=pair_z,
+                           heads=np.asarray(self.heads, dtype=np.int64), parent=np.asarray(self.parent, dtype=np.int64),
                            stage_response=self.stage_response, stage_compliance=self.stage_compliance,
                            head_stage=self.head_stage, stage_head=self.stage_head, clearance_up=self.clearance_up,
                            clearance_down=self.clearance_down, stop_stiffness=self.stop_stiffness,
                            extra_damping_extension=self.extra_damping_extension,
                            extra_damping_compression=self.extra_damping_compression,
                            rate_per_travel=float(rate_per_travel), nonlinear=self.nonlinear,
-                           base=base, excited=excited)
+                           base=base, excited=excited, roll=roll, rolled=rolled)
 
 
 def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: float) -> PantographMatrices:
-    """Chain matrices about the reference state: the head pressing a rigid wire at the support
-    height with the static uplift, every spring above the frame carrying it, the frame spring
-    at rest. So a pantograph on a rigid wire presses with exactly its static uplift, and only
-    the aerodynamic part of the frame force is left as an external load there. The reference
-    state is the static working position from which bump-stop clearances are measured."""
+    """Tree (chain) matrices about the reference state: the heads pressing rigid wires at the
+    support height with equal shares of the static uplift, every spring above the frame carrying
+    its part, the frame spring at rest. So a pantograph on rigid wires presses with exactly its
+    static uplift, and only the aerodynamic part of the frame force is left as an external load
+    there. The reference state is the static working position from which bump-stop clearances are
+    measured."""
     n = len(pantograph.stages)
+    parent, heads = pantograph.parents, pantograph.head_indices
     M, C, K = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
     for i, stage in enumerate(pantograph.stages):
         M[i, i] = stage.mass
+        j = parent[i]
         for A, value in ((K, stage.stiffness), (C, stage.damping)):
             A[i, i] += value
-            if i > 0:
-                A[i - 1, i - 1] += value
-                A[i - 1, i] -= value
-                A[i, i - 1] -= value
+            if j >= 0:
+                A[j, j] += value
+                A[j, i] -= value
+                A[i, j] -= value
     force = np.zeros(n)
     force[0] = pantograph.uplift_at(speed) - pantograph.static_uplift
-    force[-1] += pantograph.static_uplift  # carried up the preloaded springs to the head
+    for h in heads:
+        force[h] += pantograph.static_uplift / len(heads)  # carried up the preloaded springs to the heads
     Kinv = np.linalg.inv(K + a0 * M + a1 * C)
-    B = np.eye(n) - np.eye(n, k=-1)
+    B = np.eye(n)  # link travel r_i = y_i - y_parent(i)
+    for i, j in enumerate(parent):
+        if j >= 0:
+            B[i, j] = -1.0
     stages = pantograph.stages
     up, down = (np.array([s.clearances[k] for s in stages]) for k in (0, 1))
     ext, comp = (np.array([s.directional_damping[k] - s.damping for s in stages]) for k in (0, 1))
@@ -87,7 +115,8 @@ def pantograph_matrices(pantograph: Pantograph, speed: float, a0: float, a1: flo
                               stage_compliance=B @ response, head_stage=response[-1].copy(),
                               stage_head=B @ Kinv[:, -1], clearance_up=up, clearance_down=down,
                               stop_stiffness=k_stop, extra_damping_extension=ext, extra_damping_compression=comp,
-                              nonlinear=bool(np.any(k_stop > 0.0) or np.any(ext != 0.0) or np.any(comp != 0.0)))
+                              nonlinear=bool(np.any(k_stop > 0.0) or np.any(ext != 0.0) or np.any(comp != 0.0)),
+                              parent=parent, heads=heads, head_wires=tuple(s.wire for s in pantograph.heads))
 
 
 def influence_pad(L: np.ndarray, mesh: Mesh) -> int:
@@ -118,26 +147,30 @@ class InitialState:
 def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: PantographMatrices, x0: np.ndarray,
                   z_ref: float, k_contact: float, tension_only: bool = True, max_iterations: int = 50,
                   contact_wires: tuple[tuple[np.ndarray, np.ndarray], ...] | None = None,
-                  base_offset: np.ndarray | None = None) -> InitialState:
+                  base_offset: np.ndarray | None = None, head_z_ref: np.ndarray | None = None) -> InitialState:
     """Static equilibrium of catenary and pantographs at positions ``x0`` (the start of the run),
-    each head touching every one of ``contact_wires`` ((x, w DOF) of the nodes; default the
-    mesh's one contact wire) that it is over; ``base_offset`` (n_p,) m: each pantograph's base
-    displaced from its reference height (None: 0)."""
+    each head touching its wire of ``contact_wires`` ((x, w DOF) of the nodes; default the mesh's
+    one contact wire), or every one it is over when it has none; ``base_offset`` (n_p,) m: each
+    pantograph's base displaced from its reference height, or (n_p, n_s): every stage's rigid
+    offset (a rolled base; None: 0); ``head_z_ref`` (n_h,) m: each head's reference (default z_ref)."""
     try:
         kp_inv = np.linalg.inv(pan.K)
     except np.linalg.LinAlgError:
         raise InputError(field="pantograph.stages", reason="a stage with zero stiffness leaves no static position") from None
-    head = pan.M.shape[0] - 1
     base0 = np.zeros(len(x0)) if base_offset is None else np.asarray(base_offset, float)
-    y_free = kp_inv @ pan.force + base0[:, None]  # (n_p, n_s): a raised base lifts the unloaded chain rigidly
+    lift = base0[:, None] if base0.ndim == 1 else base0
+    y_free = kp_inv @ pan.force + lift  # (n_p, n_s): a raised base lifts the unloaded chain rigidly
     dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
     kd, e0 = asm.dropper_stiffness, state.dropper_elongation
     wires = contact_wires if contact_wires is not None else ((mesh.x_contact, mesh.dof_contact),)
-    pair_p, pair_w = every_wire_pairs(len(x0), len(wires))
+    pair_p, pair_w, pair_h = contact_pairs(pan.heads, pan.head_wires, len(x0), len(wires))
+    refs = np.full(len(pan.heads), float(z_ref)) if head_z_ref is None else np.asarray(head_z_ref, float)
+    pair_z = refs[np.searchsorted(np.asarray(pan.heads), pair_h)]
     over = np.array([wires[w][0][0] <= x0[p] <= wires[w][0][-1] for p, w in zip(pair_p, pair_w)], dtype=bool)
     touching = np.flatnonzero(over)
     shapes = [contact_shape(wires[pair_w[c]][0], x0[pair_p[c]], wires[pair_w[c]][1]) for c in touching]
-    same_head = pair_p[touching][:, None] == pair_p[touching][None, :]
+    same_p = pair_p[touching][:, None] == pair_p[touching][None, :]
+    hh = kp_inv[pair_h[touching][:, None], pair_h[touching][None, :]]
     slack = (e0 < 0.0) & tension_only
     n = len(state.q)
     for _ in range(max_iterations):
@@ -159,10 +192,10 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
             e[g] = N
             e[asm.end_dofs] = 0.0
             band.solve(L, e, Z[p])
-        # penetration_p = z_ref + y_free_h - lam_p kp_inv_hh - N_p.(q + u_f + sum_q lam_q Z_q) = 0 (in contact)
-        G = np.array([[N @ Z[q][g] for q in range(len(shapes))] for g, N in shapes]) + kp_inv[head, head] * same_head
+        # penetration_c = z_ref_c + y_free_hc - sum_q lam_q kp_inv_hc,hq - N_c.(q + u_f + sum_q lam_q Z_q) = 0 (in contact)
+        G = np.array([[N @ Z[q][g] for q in range(len(shapes))] for g, N in shapes]) + hh * same_p
         G += np.eye(len(shapes)) / k_contact
-        c = np.array([z_ref + y_free[pair_p[cc], head] - N @ (state.q[g] + u_f[g])
+        c = np.array([pair_z[cc] + y_free[pair_p[cc], pair_h[cc]] - N @ (state.q[g] + u_f[g])
                       for cc, (g, N) in zip(touching, shapes)])
         lam = np.linalg.solve(G, c)
         if np.any(lam <= 0.0):
@@ -177,9 +210,13 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         raise SimulationError("the static start did not settle (dropper slack iteration)")
     force = np.zeros(len(pair_p))
     force[touching] = lam
-    on_head = np.array([force[pair_p == p].sum() for p in range(len(x0))])
-    y = np.array([y_free[p] - lp * kp_inv[:, head] for p, lp in enumerate(on_head)])
-    travel = y - np.concatenate([base0[:, None], y[:, :-1]], axis=1)
+    y = y_free.copy()
+    for p in range(len(x0)):
+        for h in pan.heads:
+            y[p] = y[p] - force[(pair_p == p) & (pair_h == h)].sum() * kp_inv[:, h]
+    parent, lift = np.asarray(pan.parent), np.broadcast_to(lift, y.shape)
+    on = np.maximum(parent, 0)  # link travel from the working position, the rigid (rolled) offsets taken out
+    travel = np.where(parent[None, :] < 0, y - lift[:, :1], (y - y[:, on]) - (lift - lift[:, on]))
     for stage in np.flatnonzero(np.any((travel >= pan.clearance_up) | (-travel >= pan.clearance_down), axis=0)):
         raise InputError(field=f"pantograph.stages[{stage}]", reason=f"starts on its bump stop: static travel "
                          f"{np.abs(travel[:, stage]).max() * 1e3:.2f} mm from the working position reaches "

@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 
-from ..model.overlap import sections
+from ..model.overlap import Section, sections
 from .assemble import Assembly
 from .mesh import Mesh, build_mesh
 from .static import StaticState, dropper_lengths, equilibrium
@@ -27,14 +27,23 @@ def _band(blocks: list[np.ndarray], bw: int) -> np.ndarray:
     return np.concatenate(out, axis=1)
 
 
+def _sections(catenary) -> tuple[Section, ...]:
+    """An overlap line's two sections, or a catenary and its ``parallel`` one at the same positions."""
+    if catenary.parallel is None:
+        return sections(catenary)
+    return (Section(catenary=dataclasses.replace(catenary, parallel=None), offset=0.0, first_support=0),
+            Section(catenary=catenary.parallel, offset=0.0, first_support=0))
+
+
 def line_static(catenary, element_length: float, messenger_element_length: float) -> tuple[Mesh, StaticState]:
-    """Joint mesh and static state of an overlap line (``catenary.overlap`` set).
+    """Joint mesh and static state of an overlap line (``catenary.overlap`` set) or of a catenary
+    with a ``parallel`` one (the second "section" then starts at 0 too).
 
     The mesh's ``x_contact`` / ``dof_contact`` are section 1's contact wire, ``contact_wires``
     lists every section's; dropper and support arrays run section after section (their node
     indices refer to their own section's wires)."""
     parts = []
-    for sec in sections(catenary):
+    for sec in _sections(catenary):
         mesh = build_mesh(sec.catenary, element_length, messenger_element_length)
         parts.append((sec, mesh, equilibrium(sec.catenary, mesh, dropper_lengths(sec.catenary, mesh))))
     offsets = np.cumsum([0] + [m.n_dof for _, m, _ in parts[:-1]])

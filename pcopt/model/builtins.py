@@ -239,12 +239,46 @@ def eroad_chain_pantograph() -> Pantograph:
     )
 
 
+def eroad_50m_pair_catenary() -> Catenary:
+    """Two ``eroad-50m`` catenaries side by side (the two poles of an electrified road), each in its own
+    vertical plane at the same positions: wire 0 and wire 1, coupled only through a pantograph."""
+    import dataclasses
+
+    one = eroad_50m_catenary()
+    return dataclasses.replace(one, name="eroad-50m-pair", parallel=one)
+
+
+EROAD_HEAD_SPACING = 1.35  # m between the two heads' centres: assumption (not given by the study; the order of a
+# two-pole overhead line's wire spacing for trucks); each head sits half of it from the frame's centre line
+
+
+def eroad_dual_pantograph() -> Pantograph:
+    """The electrified-road study's five-mass pantograph on its truck: lower frame, upper frame and two
+    heads on the upper frame (the base is the fifth mass, the prescribed vehicle motion); the left head
+    (+ lateral) on wire 0, the right one on wire 1 (``eroad-50m-pair``). The head values are per head:
+    the study's one set (m1, k1, c1) describes each of its two symmetric heads. 80 N static force per
+    head: the study's mean head forces (79.13 N without excitation) are that force, not half of it."""
+    half = EROAD_HEAD_SPACING / 2.0
+    return Pantograph(
+        name="eroad-dual",
+        stages=(
+            PantographStage(name="lower", mass=5.9, stiffness=74.0, damping=67.41),  # source (m3, k3, c3)
+            PantographStage(name="upper", mass=8.22, stiffness=13181.0, damping=11.9),  # source (m2, k2, c2)
+            PantographStage(name="head_left", mass=7.94, stiffness=6650.0, damping=85.31,  # source (m1, k1, c1)
+                            parent="upper", lateral_offset=half, wire=0),
+            PantographStage(name="head_right", mass=7.94, stiffness=6650.0, damping=85.31,  # source (m1, k1, c1)
+                            parent="upper", lateral_offset=-half, wire=1),
+        ),
+        static_uplift=2 * 80.0,  # source: 80 N static force per head, two heads
+    )
+
+
 CATENARIES = {"en50318-2002": en50318_2002_catenary, "benchmark": benchmark_catenary,
               "stitched-400": stitched_400_catenary, "simple-400": simple_400_catenary,
               "overlap-4span": overlap_4span_catenary, "overlap-5span": overlap_5span_catenary,
-              "eroad-50m": eroad_50m_catenary}
+              "eroad-50m": eroad_50m_catenary, "eroad-50m-pair": eroad_50m_pair_catenary}
 PANTOGRAPHS = {"en50318-2002": en50318_2002_pantograph, "benchmark": benchmark_pantograph,
-               "eroad-chain": eroad_chain_pantograph}
+               "eroad-chain": eroad_chain_pantograph, "eroad-dual": eroad_dual_pantograph}
 
 
 def builtin_catenary(name: str) -> Catenary:

@@ -181,6 +181,9 @@ class Catenary:
     irregularity: Irregularity | None = None
     messenger_heights: tuple[float, ...] | None = None  # m above nominal at each support (default: contact + encumbrance)
     overlap: Overlap | None = None  # a line of two tensioning sections built from this one (pcopt.model.overlap)
+    # a second catenary beside this one (electrified roads: the other pole), in its own vertical plane at the same
+    # positions along the line, coupled to this one only through the pantograph heads; its contact wire is wire 1
+    parallel: Catenary | None = None
 
     def __post_init__(self) -> None:
         require(bool(self.name), field="name", reason="must not be empty")
@@ -217,6 +220,8 @@ class Catenary:
                     reason=f"the overlap line has {self.overlap.line_spans} spans (got {self.n_spans})")
             require(self.support_heights is None and self.messenger_heights is None, field="support_heights",
                     reason="an overlap line sets its heights from [catenary.overlap]")
+        if self.parallel is not None:
+            self._check_parallel()
         if self.support_heights is not None:
             require(len(self.support_heights) == self.n_spans + 1, field="support_heights",
                     reason=f"{len(self.support_heights)} values for {self.n_spans + 1} supports")
@@ -304,6 +309,16 @@ class Catenary:
         if self.dropper_stiffness is not None:
             return self.dropper_stiffness
         return self.dropper_axial_stiffness / length  # type: ignore[operator]
+
+    def _check_parallel(self) -> None:
+        other = self.parallel
+        require(self.overlap is None and other.overlap is None, field="parallel",
+                reason="a parallel line is an ordinary catenary beside an ordinary catenary (no overlap)")
+        require(other.parallel is None, field="parallel.parallel", reason="a parallel line has no parallel of its own")
+        ours, theirs = self.support_positions, other.support_positions
+        require(len(ours) == len(theirs) and all(abs(a - b) <= 1e-6 for a, b in zip(ours, theirs)),
+                field="parallel", reason="the parallel catenary must have the same supports along the line "
+                f"(spans of {self.span_length:g} m x {self.n_spans}; got {other.span_length:g} m x {other.n_spans})")
 
     def wave_speed(self) -> float:
         """Contact-wire wave speed at rest sqrt(eta_catenary eta_wire T / rho), m/s."""
