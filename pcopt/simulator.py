@@ -118,8 +118,7 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     start = time.perf_counter()
     v, dt = scenario.speed, scenario.dt
     c = catenary.wave_speed() if catenary.parallel is None else min(catenary.wave_speed(), catenary.parallel.wave_speed())
-    if catenary.parallel is not None:
-        _check_wires_assigned(pantograph)
+    _check_wires(pantograph, catenary)
     if v >= c:
         raise InputError(field="speed", reason=f"{v * 3.6:.1f} km/h is not below the contact-wire wave speed "
                          f"{c * 3.6:.1f} km/h (the catenary barrier)")
@@ -261,11 +260,17 @@ def _base_motion(scenario: Scenario, pantograph: Pantograph, x0: np.ndarray, n_s
     return np.stack([first.stiffness * zb + first.damping * vb, zb, vb], axis=-1)
 
 
-def _check_wires_assigned(pantograph: Pantograph) -> None:
+def _check_wires(pantograph: Pantograph, catenary: Catenary) -> None:
+    """Every head's wire exists; on a catenary with a parallel line every head names one."""
+    n_wires = 1 if catenary.overlap is None and catenary.parallel is None else 2
     for head in pantograph.heads:
-        if head.wire is None:
+        if head.wire is None and catenary.parallel is not None:
             raise InputError(field=f"pantograph.stages.{head.name}.wire", reason="on a catenary with a parallel line "
                              "every head names its contact wire (0: the catenary's, 1: the parallel one's)")
+        if head.wire is not None and head.wire >= n_wires:
+            raise InputError(field=f"pantograph.stages.{head.name}.wire", reason=f"wire {head.wire} does not exist: "
+                             f"catenary {catenary.name!r} has one contact wire (wire 1 is a parallel line's, e.g. "
+                             "eroad-50m-pair or [catenary.parallel])")
 
 
 def _head_references(pantograph: Pantograph, mesh, state: StaticState, x_start: float, k_contact: float) -> np.ndarray:

@@ -27,11 +27,14 @@ UNITS = {"span_length": "m", "encumbrance": "m", "dropper_positions": "m from th
          "stop_clearance_up": "m of extension from the working position to the upper stop",
          "stop_clearance_down": "m of compression from the working position to the lower stop",
          "stop_stiffness": "N/m, both stops", "damping_extension": "N s/m while the stage extends",
-         "damping_compression": "N s/m while the stage compresses"}
+         "damping_compression": "N s/m while the stage compresses",
+         "parent": "name of the stage it stands on", "wire": "contact wire of this head: 0 the catenary's, 1 its parallel's"}
+STAGE_UNITS = {"lateral_offset": "m from its parent (+ left): a base roll alpha moves the link by alpha * offset"}
 # optional pantograph-stage fields written as a commented line when unset (what leaving them out means)
 UNSET = {"stop_clearance_up": "no upper stop", "stop_clearance_down": "no lower stop",
          "stop_stiffness": "none (must be given with a clearance)", "damping_extension": "the symmetric damping",
-         "damping_compression": "the symmetric damping"}
+         "damping_compression": "the symmetric damping", "parent": "the stage listed before it (the base for the first)",
+         "wire": "every contact wire it is over"}
 
 
 def dump(*, catenary: Catenary | None = None, pantograph: Pantograph | None = None,
@@ -92,7 +95,7 @@ def _write_table(lines: list[str], header: str, obj: Any, array: bool = False) -
         if dataclasses.is_dataclass(value) or (isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0])):
             later.append((f.name, value))
         else:
-            unit = UNITS.get(f.name)
+            unit = (STAGE_UNITS if isinstance(obj, PantographStage) else {}).get(f.name, UNITS.get(f.name))
             lines.append(f"{f.name} = {_toml_value(value)}" + (f"  # {unit}" if unit else ""))
     for name, value in later:
         for item in value if isinstance(value, tuple) else (value,):

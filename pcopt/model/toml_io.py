@@ -180,6 +180,8 @@ def _scenario_value(key: str, value: Any, tp: Any) -> Any:
 
 
 def _load_dataclass(cls, table: dict, path: str, base=None):
+    if cls is Catenary and "parallel" in table:
+        return _with_parallel(table, path, base)
     hints = typing.get_type_hints(cls)
     known = [f.name for f in dataclasses.fields(cls)]
     for key in table:
@@ -201,6 +203,33 @@ def _load_dataclass(cls, table: dict, path: str, base=None):
         build = lambda: cls(**values)  # noqa: E731
     try:
         return build()
+    except InputError as exc:
+        raise exc.within(prefix=path) from None
+
+
+def _with_parallel(table: dict, path: str, base):
+    """A catenary with a ``[catenary.parallel]`` table: the keys of that table override the parallel
+    line of the base (a base without one: this catenary itself, so an empty table is an identical
+    copy), or a built-in named by its own ``base``; the other keys change this line only."""
+    table = dict(table)
+    inner = table.pop("parallel")
+    if not isinstance(inner, dict):
+        raise InputError(field=f"{path}parallel", reason=f"expected a table (got {_kind(inner)})")
+    own = _load_dataclass(Catenary, table, path, None if base is None else dataclasses.replace(base, parallel=None))
+    inner = dict(inner)
+    if "base" in inner:
+        name = inner.pop("base")
+        if not isinstance(name, str):
+            raise InputError(field=f"{path}parallel.base", reason=f"expected the name of a built-in (got {_kind(name)})")
+        try:
+            start = builtin_catenary(name)
+        except InputError as exc:
+            raise InputError(field=f"{path}parallel.base", reason=exc.reason) from None
+    else:
+        start = base.parallel if base is not None and base.parallel is not None else own
+    parallel = _load_dataclass(Catenary, inner, f"{path}parallel.", dataclasses.replace(start, parallel=None))
+    try:
+        return dataclasses.replace(own, parallel=parallel)
     except InputError as exc:
         raise exc.within(prefix=path) from None
 
