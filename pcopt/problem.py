@@ -194,6 +194,7 @@ BUILTIN_PROBLEMS = {
     "catenary_pantograph22": "pcopt.problems.catenary_pantograph22:CatenaryPantograph22",
     "model": "pcopt.problems.model_problem:ModelProblem",
     "overlap_section9": "pcopt.problems.overlap_section9:OverlapSection9",
+    "eroad_pantograph9": "pcopt.problems.eroad_pantograph9:EroadPantograph9",
     "zdt1": "pcopt.problems.analytic:ZDT1",
     "bnh": "pcopt.problems.analytic:BNH",
     "rastrigin": "pcopt.problems.analytic:Rastrigin",
