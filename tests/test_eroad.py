@@ -222,3 +222,14 @@ def test_model_file_trees_and_parallel_lines_load_and_errors_name_file_and_key()
     with pytest.raises(InputError, match="expected a table") as info:
         loads('[catenary]\nbase = "eroad-50m"\nparallel = 3\n', source="m.toml")
     assert info.value.field == "catenary.parallel" and info.value.source == "m.toml"
+
+
+def test_a_head_the_rolled_base_holds_off_its_wire_starts_free(pair, dual, tmp_path):
+    """A roll of 0.05 rad lowers the right head's link end by 34 mm: at the start, on the pinned line
+    end (only the 50 kN/m penalty in series with the 6650 N/m head spring: 5.9 kN/m, 200 N for 34 mm,
+    more than its 80 N) it cannot reach its wire; the static start leaves it free (unilateral
+    contact) and it meets the wire further on."""
+    run = simulate(pair, dual, _csv(tmp_path, "hard_roll", lambda t: 0.0 * t, lambda t: 0.05 + 0.0 * t))
+    left, right = run.pantographs[0].heads
+    assert right.force_raw[0] == 0.0 and left.force_raw[0] > 80.0
+    assert right.stats.mean > 0.0 and left.stats.mean > right.stats.mean

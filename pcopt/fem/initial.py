@@ -134,6 +134,25 @@ def influence_pad(L: np.ndarray, mesh: Mesh) -> int:
     return int(min(worst + 8, n))
 
 
+def _unilateral(G: np.ndarray, c: np.ndarray, on: np.ndarray, k_contact: float) -> tuple[np.ndarray, np.ndarray]:
+    """Contact forces of G lam = c over the pairs in contact, the set updated until every force is
+    positive and no free pair penetrates (G holds 1/k_contact on its diagonal). Starts from ``on``."""
+    on = on.copy()
+    for _ in range(2 * len(c) + 2):
+        lam = np.zeros(len(c))
+        idx = np.flatnonzero(on)
+        if len(idx) == len(c):
+            lam = np.linalg.solve(G, c)
+        elif len(idx):
+            lam[idx] = np.linalg.solve(G[np.ix_(idx, idx)], c[idx])
+        penetration = c - (G - np.eye(len(c)) / k_contact) @ lam
+        now = np.where(on, lam > 0.0, penetration > 0.0)
+        if np.array_equal(now, on):
+            return lam, on
+        on = now
+    raise SimulationError("the static start did not settle (contact set of the heads)")
+
+
 @dataclass(frozen=True, kw_only=True)
 class InitialState:
     u: np.ndarray  # catenary displacement from the static shape
@@ -173,6 +192,7 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
     hh = kp_inv[pair_h[touching][:, None], pair_h[touching][None, :]]
     slack = (e0 < 0.0) & tension_only
     n = len(state.q)
+    on = np.ones(len(shapes), dtype=bool)  # pairs in contact (a head may start free of its wire)
     for _ in range(max_iterations):
         A = asm.K.copy()
         k = np.where(slack, kd, 0.0)
@@ -197,9 +217,7 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         G += np.eye(len(shapes)) / k_contact
         c = np.array([pair_z[cc] + y_free[pair_p[cc], pair_h[cc]] - N @ (state.q[g] + u_f[g])
                       for cc, (g, N) in zip(touching, shapes)])
-        lam = np.linalg.solve(G, c)
-        if np.any(lam <= 0.0):
-            raise SimulationError("a pantograph does not reach the contact wire at its start position")
+        lam, on = _unilateral(G, c, on, k_contact)
         u = u_f + lam @ Z
         delta = u[dm] - u[dc]
         now = (e0 + delta < 0.0) & tension_only
@@ -208,8 +226,12 @@ def initial_state(asm: Assembly, state: StaticState, mesh: Mesh, pan: Pantograph
         slack = now
     else:
         raise SimulationError("the static start did not settle (dropper slack iteration)")
+    if any(not np.any(on[pair_p[touching] == p]) for p in range(len(x0))):
+        raise SimulationError("a pantograph does not reach the contact wire at its start position")
     force = np.zeros(len(pair_p))
     force[touching] = lam
+    over = over.copy()
+    over[touching] = on
     y = y_free.copy()
     for p in range(len(x0)):
         for h in pan.heads:
