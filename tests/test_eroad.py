@@ -154,10 +154,10 @@ def test_roll_is_mirrored_between_the_heads(rolled):
 def test_simulate_json_gives_each_head(capsys, monkeypatch):
     import json
 
-    import pcopt.simulator
+    import pcopt.model.builtins as builtins
 
     short = _short("eroad-50m-pair")
-    monkeypatch.setitem(pcopt.model.builtins.CATENARIES, "eroad-50m-pair", lambda: short)
+    monkeypatch.setitem(builtins.CATENARIES, "eroad-50m-pair", lambda: short)
     assert main(["simulate", "--catenary", "eroad-50m-pair", "--pantograph", "eroad-dual", "--speed", "60",
                  "--json"]) == 0
     entry = json.loads(capsys.readouterr().out)["pantographs"][0]

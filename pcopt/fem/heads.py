@@ -12,19 +12,12 @@ import numpy as np
 from numba import njit
 
 
-def every_wire_pairs(n_pantographs: int, n_wires: int) -> tuple[np.ndarray, np.ndarray]:
-    """(pair_pantograph, pair_wire) with every pantograph paired with every contact wire,
-    pantograph-major (with one wire, pair c is pantograph c)."""
-    pair_p = np.repeat(np.arange(n_pantographs, dtype=np.int64), n_wires)
-    pair_w = np.tile(np.arange(n_wires, dtype=np.int64), n_pantographs)
-    return pair_p, pair_w
-
-
 def contact_pairs(heads: tuple[int, ...], wires: tuple[int | None, ...], n_pantographs: int,
                   n_wires: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(pair_pantograph, pair_wire, pair_head) for ``n_pantographs`` copies of a pantograph whose
     heads are the stages ``heads``, each touching wire ``wires[k]`` (None: every one of the
-    ``n_wires``). A one-head pantograph with no assignment gives :func:`every_wire_pairs`."""
+    ``n_wires``). A one-head pantograph with no assignment pairs its head with every wire: with one
+    wire, pair c is pantograph c."""
     rows = [(p, w, h) for p in range(n_pantographs) for h, wire in zip(heads, wires)
             for w in (range(n_wires) if wire is None else (wire,))]
     bad = [wire for wire in wires if wire is not None and wire >= n_wires]

@@ -157,7 +157,7 @@ def _unilateral(G: np.ndarray, c: np.ndarray, on: np.ndarray, k_contact: float) 
 class InitialState:
     u: np.ndarray  # catenary displacement from the static shape
     y: np.ndarray  # (n_p, n_s) pantograph displacements
-    force: np.ndarray  # N, contact force of each contact pair (pantograph-major, as heads.every_wire_pairs)
+    force: np.ndarray  # N, contact force of each contact pair (pantograph-major, as heads.contact_pairs)
     active: np.ndarray  # bool, pair in contact
     slack: np.ndarray  # bool, dropper slack
     dropper_delta: np.ndarray  # m, change of dropper elongation

@@ -111,7 +111,7 @@ class Pantograph:
     stages: tuple[PantographStage, ...]
     static_uplift: float  # N
     aero_coefficient: float = 0.0  # N / (m/s)^2
-    lateral_offset: float = 0.0  # m, head's lateral position from the base's roll axis (+ left); sees z + alpha y
+    lateral_offset: float = 0.0  # m, first stage's (a chain: the head's) position from the base's roll axis (+ left)
 
     def __post_init__(self) -> None:
         require(_number(self.lateral_offset) and abs(self.lateral_offset) <= 5.0, field="lateral_offset",

@@ -23,7 +23,7 @@ UNITS = {"span_length": "m", "encumbrance": "m", "dropper_positions": "m from th
          "droppers": "index within the span, 0 first, -1 last", "amplitude": "m, std of dz over the band",
          "seed": "same seed, same line", "wavelength_min": "m", "wavelength_max": "m",
          "profile_csv": "CSV of x, dz (m)",
-         "static_uplift": "N", "lateral_offset": "m, head from the base's roll axis (+ left): base moves z + alpha y", "aero_coefficient": "N/(m/s)^2", "mass": "kg", "stiffness": "N/m", "damping": "N s/m",
+         "static_uplift": "N", "lateral_offset": "m, first stage (a chain: the head) from the base's roll axis (+ left): base moves z + alpha y", "aero_coefficient": "N/(m/s)^2", "mass": "kg", "stiffness": "N/m", "damping": "N s/m",
          "stop_clearance_up": "m of extension from the working position to the upper stop",
          "stop_clearance_down": "m of compression from the working position to the lower stop",
          "stop_stiffness": "N/m, both stops", "damping_extension": "N s/m while the stage extends",
