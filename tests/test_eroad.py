@@ -151,6 +151,14 @@ def test_roll_is_mirrored_between_the_heads(rolled):
 
 
 # -- output ------------------------------------------------------------------------------------------
+def test_simulate_text_shows_each_head(dual_heave, pair, dual, heave):
+    from pcopt.cli.simulate import simulation_summary
+
+    text = simulation_summary(dual_heave, pair, dual, heave)
+    assert "head_left (wire 0)" in text and "head_right (wire 1)" in text
+    assert "heads at lateral positions head_left +0.675 m, head_right -0.675 m" in text
+
+
 def test_simulate_json_gives_each_head(capsys, monkeypatch):
     import json
 
@@ -166,9 +174,6 @@ def test_simulate_json_gives_each_head(capsys, monkeypatch):
     for head in entry["heads"]:
         assert {"mean", "std", "max", "min", "stat_max", "stat_min", "contact_loss_pct", "raising_peak"} <= set(head)
     assert entry["mean"] == pytest.approx(sum(h["mean"] for h in entry["heads"]), rel=1e-9)
-    assert main(["simulate", "--catenary", "eroad-50m-pair", "--pantograph", "eroad-dual", "--speed", "60"]) == 0
-    text = capsys.readouterr().out
-    assert "head_left (wire 0)" in text and "head_right (wire 1)" in text
 
 
 # -- bad input ---------------------------------------------------------------------------------------
