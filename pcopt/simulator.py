@@ -169,12 +169,9 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     u, y = init.u.copy(), init.y.copy()
     vel, acc = np.zeros_like(u), np.zeros_like(u)
     yv, ya = np.zeros_like(y), np.zeros_like(y)
-    lrow, lcol, inv_diag = band.factor_layouts(L)
     free = np.ones(len(u))
     free[asm.end_dofs] = 0.0
-    indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
-    cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr, mc_indices=indices,
-                             m_values=m_values, c_values=c_values, free=free, q_static=state.q,
+    cat = FactorisedCatenary(step=band.step_operator(L, asm.M, asm.C, free), q_static=state.q,
                              x_contact=np.concatenate([x for x, _ in wires]),
                              dof_contact=np.concatenate([d for _, d in wires]).astype(np.int64),
                              wire_start=np.cumsum([0] + [len(x) for x, _ in wires]).astype(np.int64),

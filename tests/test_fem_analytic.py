@@ -91,28 +91,26 @@ def test_free_wave_travels_at_sqrt_tension_over_density():
     a0, a2 = 4 / dt**2, 4 / dt
     ends = np.array([0, 2 * n_el])
     keff = constrain(K + a0 * M, ends)
-    lrow, lcol, inv_diag = band.factor_layouts(band.cholesky(keff))
-    n, bw = K.shape[1], 3
+    n = K.shape[1]
     u = np.zeros(n)
     u[0::2] = 0.01 * np.exp(-((x - 100.0) / 1.0) ** 2)
     u[1::2] = np.gradient(u[0::2], x)
     vel, acc = np.zeros(n), np.zeros(n)
     Ku = np.zeros(n)
     band.symv_add(K, u, Ku)
-    csr = band.csr_pair(M, np.zeros_like(M))  # undamped: M products only
     acc_rhs = -Ku
     acc_rhs[ends] = 0.0
     m_l = band.cholesky(constrain(M, ends))
     band.solve(m_l, acc_rhs, acc)  # initial acceleration from equilibrium
     free = np.ones(n)
     free[ends] = 0.0
+    op = band.step_operator(band.cholesky(keff), M, np.zeros_like(M), free)  # undamped: M products only
     steps = 2000  # 0.4 s
-    y_pad = np.zeros(n + 2 * bw)
+    work = np.empty(n)
     for _ in range(steps):
-        p = np.zeros(n + 2 * bw)
-        p[bw:bw + n] = a0 * u + a2 * vel + acc
+        pq = np.stack([a0 * u + a2 * vel + acc, np.zeros(n)], axis=1)
         out = np.empty(n)
-        band.step_solve(*csr, p, np.zeros(n + 2 * bw), free, lrow, lcol, inv_diag, y_pad, out)
+        band.step_solve(op, pq, work, out)
         an = a0 * (out - u) - a2 * vel - acc
         vel += 0.5 * dt * (acc + an)
         acc, u = an, out

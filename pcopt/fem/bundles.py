@@ -20,18 +20,25 @@ class Newmark(NamedTuple):
     dt: float  # s
 
 
+class StepOperator(NamedTuple):
+    """One step's linear predictor u = Keff^-1 (M p + C q) (band.step_solve); Keff = U D U^T with U
+    unit lower triangular, its band of half-width bw <= W kept in rows of W values, oldest first."""
+
+    forward: np.ndarray  # (n, W) forward[i, W - d] = U[i, i - d] (d = 1..W, 0 beyond the band)
+    backward: np.ndarray  # (n, W) the transposed rows, last row first: backward[n - 1 - i, W - d] = U[i + d, i]
+    inv_d2: np.ndarray  # (n,) 1 / D
+    free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones (right-hand side zeroed)
+    mc: np.ndarray  # (n, band.ROW_ENTRIES, 2) [M, C] entries of each row (0 where a row has fewer)
+    mc_cols: np.ndarray  # (n, band.ROW_ENTRIES) int, their columns (padding: the row itself)
+    extra_ptr: np.ndarray  # (n + 1,) int, CSR pointers of the entries beyond band.ROW_ENTRIES (rare)
+    extra_cols: np.ndarray  # (n_extra,) int
+    extra_mc: np.ndarray  # (n_extra, 2) [M, C]
+
+
 class FactorisedCatenary(NamedTuple):
     """The catenary's time-stepping matrix Keff = K + a0 M + a1 C, factorised once, and what a step reads."""
 
-    lrow: np.ndarray  # (n, bw + 1) rows of the band Cholesky factor (band.factor_layouts)
-    lcol: np.ndarray  # (n, bw + 1) its columns
-    inv_diag: np.ndarray  # (n,) inverse of its diagonal
-    keff: np.ndarray  # (bw + 1, n) Keff in band storage, for the windowed factors
-    mc_indptr: np.ndarray  # CSR rows of M and C on their joint sparsity (band.csr_pair)
-    mc_indices: np.ndarray
-    m_values: np.ndarray
-    c_values: np.ndarray
-    free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones
+    step: StepOperator  # the factor and M, C (band.step_operator)
     q_static: np.ndarray  # (n,) m, static shape
     x_contact: np.ndarray  # (n_cn,) m, contact-wire node positions, wire after wire
     dof_contact: np.ndarray  # (n_cn,) w DOF of each contact-wire node

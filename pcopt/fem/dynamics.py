@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import band
+from . import band, phases
 from .bundles import Corrections, Droppers, StepPredictor
 from .corrections import solve_active_set
 from .heads import head_force
@@ -97,116 +97,156 @@ def _pantograph_update(pans, scheme, state, corr, p, y_lin, out, row):
 
 
 @njit(cache=True)
-def integrate(cat, scheme, drop, pans, state, out, n_steps):
+def _contact_pair(cat, pans, state, pred, columns, column_dof, c, t, u_lin, y_lin, clock, tick):
+    """Gap of contact pair c for the predictor and its response to a unit contact force.
+
+    The response combines the element's four unit-load columns (``columns[c]``, computed once per
+    element by band.window_columns, ``column_dof[c]`` its first DOF) with the shape values.
+    Returns the clock tick (phases.lap)."""
+    x_nodes, dof_contact, free, pad = cat.x_contact, cat.dof_contact, cat.step.free, cat.pad
+    gs, Ns, zp, zp_lo, cp = pred.dofs, pred.shape, pred.response, pred.response_lo, pred.gap
+    p, n, width = pans.pair_pantograph[c], len(u_lin), zp.shape[1]
+    xp = pans.x0[p] + pans.speed * t
+    w0, w1 = cat.wire_start[pans.pair_wire[c]], cat.wire_start[pans.pair_wire[c] + 1]
+    if xp < x_nodes[w0] or xp > x_nodes[w1 - 1]:  # the head is not over this wire
+        cp[c] = -np.inf
+        state.active[c] = False
+        zp_lo[c] = 0
+        zp[c, :] = 0.0
+        return tick
+    g, N = contact_shape(x_nodes[w0:w1], xp, dof_contact[w0:w1])
+    gs[c] = g
+    Ns[c] = N
+    lo = max(0, g[0] - pad)
+    hi = min(n - 1, g[3] + pad)
+    if g[0] != column_dof[c]:  # a new element
+        tick = phases.lap(clock, phases.CONTACT, tick)
+        band.window_columns(cat.step, lo, hi, g, columns[c])
+        column_dof[c] = g[0]
+        tick = phases.lap(clock, phases.NEW_ELEMENT, tick)
+    f0, f1, f2, f3 = N[0] * free[g[0]], N[1] * free[g[1]], N[2] * free[g[2]], N[3] * free[g[3]]
+    Z = columns[c]
+    m = hi - lo + 1
+    for i in range(m):
+        zp[c, i] = f0 * Z[0, i] + f1 * Z[1, i] + f2 * Z[2, i] + f3 * Z[3, i]
+    zp[c, m:] = 0.0
+    zp_lo[c] = lo
+    w = 0.0
+    for k in range(4):
+        w += N[k] * (cat.q_static[g[k]] + u_lin[g[k]])
+    cp[c] = pans.z_ref + y_lin[p, len(y_lin[p]) - 1] - w
+    return tick
+
+
+@njit(cache=True)
+def _add_corrections(pred, drop, corr, u_lin):
+    """u_lin += the responses to the contact forces and the dropper corrections."""
+    n, zp, Zd = len(u_lin), pred.response, drop.response
+    for c in range(len(corr.contact)):
+        if corr.contact[c] != 0.0:
+            lo = pred.response_lo[c]
+            for i in range(min(zp.shape[1], n - lo)):
+                u_lin[lo + i] += corr.contact[c] * zp[c, i]
+    for j in range(len(corr.dropper)):
+        if corr.dropper[j] != 0.0:
+            lo = drop.response_lo[j]
+            for i in range(min(Zd.shape[1], n - lo)):
+                u_lin[lo + i] += corr.dropper[j] * Zd[j, i]
+
+
+@njit(cache=True)
+def _newmark_update(scheme, u_new, u, v, a, pq):
+    """Average-acceleration update of (u, v, a) to ``u_new``; ``pq`` the next step's [p, q]."""
+    a0, a1, a2, dt = scheme.a0, scheme.a1, scheme.a2, scheme.dt
+    for i in range(len(u)):
+        an = a0 * (u_new[i] - u[i]) - a2 * v[i] - a[i]
+        v[i] += 0.5 * dt * (a[i] + an)
+        a[i] = an
+        u[i] = u_new[i]
+        pq[i, 0] = a0 * u[i] + a2 * v[i] + a[i]
+        pq[i, 1] = a1 * u[i] + v[i]
+
+
+@njit(cache=True)
+def _record(cat, drop, u, lam, out, row):
+    """Contact forces, dropper forces and support uplifts at output ``row``; False if a force ran away."""
+    for c in range(len(lam)):
+        out.force[row, c] = lam[c]
+        if not (np.isfinite(lam[c]) and abs(lam[c]) < 1e6):
+            return False
+    d_c, d_m = drop.contact_dof, drop.messenger_dof
+    for j in range(len(d_c)):
+        e = drop.elongation[j] + u[d_m[j]] - u[d_c[j]]
+        out.dropper[row, j] = drop.stiffness[j] * (max(0.0, e) if drop.tension_only else e)
+    for k in range(len(cat.support_dofs)):
+        out.uplift[row, k] = u[cat.support_dofs[k]]
+    return True
+
+
+@njit(cache=True)
+def integrate(cat, scheme, drop, pans, state, out, n_steps, clock=None):
     """Advance ``n_steps``; returns the step at which the state ran away, or -1.
 
     ``cat`` bundles.FactorisedCatenary, ``scheme`` bundles.Newmark, ``drop`` bundles.Droppers,
     ``pans`` bundles.Pantographs; ``state`` (bundles.State) and ``out`` (bundles.Outputs) are
-    updated in place.
+    updated in place; ``clock`` (optional, len(phases.PHASES) int64) accumulates cycles per phase.
+
+    Work arrays: ``pq`` (n, 2) [p, q] = [a0 u + a2 v + a, a1 u + v], the right-hand side is
+    M p + C q; ``w`` (n,) the forward substitution; ``u_lin`` (n,) the linear predictor, then
+    with the corrections; ``columns`` (n_c, 4, width) each pair's unit-load responses of the
+    four DOFs of its element, first DOF ``column_dof``; ``y_lin`` (n_p, n_s) the pantographs'
+    linear predictors; ``pred`` (bundles.StepPredictor) and ``corr`` (bundles.Corrections)
+    the in-step problem.
     """
-    lrow, lcol, inv_diag, Keff = cat.lrow, cat.lcol, cat.inv_diag, cat.keff
-    mc_indptr, mc_indices, m_values, c_values = cat.mc_indptr, cat.mc_indices, cat.m_values, cat.c_values
-    free, q_static, x_nodes, dof_contact, sup_dofs, pad = (cat.free, cat.q_static, cat.x_contact, cat.dof_contact,
-                                                           cat.support_dofs, cat.pad)
-    wire_start, pair_p, pair_w = cat.wire_start, pans.pair_pantograph, pans.pair_wire
-    a0, a1, a2, dt = scheme.a0, scheme.a1, scheme.a2, scheme.dt
-    d_c, d_m, d_k, d_e0, Zd, Zd_lo = (drop.contact_dof, drop.messenger_dof, drop.stiffness, drop.elongation,
-                                      drop.response, drop.response_lo)
-    tension_only = drop.tension_only
-    x0, speed, z_ref = pans.x0, pans.speed, pans.z_ref
     u, v, a = state.u, state.v, state.a
-    out_force, out_x, out_dropper, out_uplift = out.force, out.x, out.dropper, out.uplift
-    n, n_p, n_d, n_s, n_c = len(u), len(x0), len(d_c), pans.M.shape[0], len(pair_p)
-    head = n_s - 1
-    bw = lrow.shape[1] - 1
-    pv = np.zeros(n + 2 * bw)
-    qv = np.zeros(n + 2 * bw)
-    y_pad = np.zeros(n + 2 * bw)
+    n, n_p, n_d, n_s, n_c = len(u), len(pans.x0), len(drop.contact_dof), pans.M.shape[0], len(pans.pair_pantograph)
+    a0, a1, a2 = scheme.a0, scheme.a1, scheme.a2
+    pq = np.empty((n, 2))
     for i in range(n):
-        pv[bw + i] = a0 * u[i] + a2 * v[i] + a[i]
-        qv[bw + i] = a1 * u[i] + v[i]
+        pq[i, 0] = a0 * u[i] + a2 * v[i] + a[i]
+        pq[i, 1] = a1 * u[i] + v[i]
+    w = np.empty(n)
     u_lin = np.empty(n)
-    width = 2 * pad + 8
-    zp = np.zeros((n_c, width))
-    zp_lo = np.full(n_c, -1, dtype=np.int64)
-    win_lo = np.full(n_c, -1, dtype=np.int64)
-    win_L = np.zeros((n_c, bw + 1, width))
-    gs = np.zeros((n_c, 4), dtype=np.int64)
-    Ns = np.zeros((n_c, 4))
-    cp = np.empty(n_c)
+    width = 2 * cat.pad + 8
+    columns = np.zeros((n_c, 4, width))
+    column_dof = np.full(n_c, -1, dtype=np.int64)
     y_lin = np.empty((n_p, n_s))
     dlin = np.empty(n_d)
-    pred = StepPredictor(gs, Ns, zp, zp_lo, cp, dlin, np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
+    pred = StepPredictor(np.zeros((n_c, 4), dtype=np.int64), np.zeros((n_c, 4)), np.zeros((n_c, width)),
+                         np.full(n_c, -1, dtype=np.int64), np.empty(n_c), dlin, np.zeros((n_p, n_s)),
+                         np.zeros((n_p, n_s)))
     corr = Corrections(np.zeros(n_c), np.zeros(n_d), np.zeros((n_p, n_s)), np.zeros((n_p, n_s)))
-    lam, s = corr.contact, corr.dropper
+    d_c, d_m = drop.contact_dof, drop.messenger_dof
+    tick = phases.start(clock)
     for step in range(n_steps):
-        t = (step + 1) * dt
-        band.step_solve(mc_indptr, mc_indices, m_values, c_values, pv, qv, free, lrow, lcol, inv_diag, y_pad, u_lin)
-        for p in range(n_p):  # pantograph predictors
+        t = (step + 1) * scheme.dt
+        band.step_solve(cat.step, pq, w, u_lin)
+        tick = phases.lap(clock, phases.SOLVE, tick)
+        for p in range(n_p):
             _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred, step + 1)
-            out_x[step + 1, p] = x0[p] + speed * t
-        for c in range(n_c):  # the contact pairs' gaps and contact-force responses
-            p = pair_p[c]
-            xp = x0[p] + speed * t
-            w0, w1 = wire_start[pair_w[c]], wire_start[pair_w[c] + 1]
-            if xp < x_nodes[w0] or xp > x_nodes[w1 - 1]:  # the head is not over this wire
-                cp[c] = -np.inf
-                state.active[c] = False
-                zp_lo[c] = 0
-                zp[c, :] = 0.0
-                continue
-            g, N = contact_shape(x_nodes[w0:w1], xp, dof_contact[w0:w1])
-            gs[c] = g
-            Ns[c] = N
-            lo = max(0, g[0] - pad)
-            hi = min(n - 1, g[3] + pad)
-            if g[0] != win_lo[c]:  # a new element: factorise its window once
-                win_L[c, :, : hi - lo + 1] = band.window_factor(Keff, lo, hi)
-                win_lo[c] = g[0]
-            zp[c, :] = 0.0
-            band.window_apply(win_L[c, :, : hi - lo + 1], lo, g, N * free[g], zp[c])
-            zp_lo[c] = lo
-            w = 0.0
-            for k in range(4):
-                w += N[k] * (q_static[g[k]] + u_lin[g[k]])
-            cp[c] = z_ref + y_lin[p, head] - w
+            out.x[step + 1, p] = pans.x0[p] + pans.speed * t
+        tick = phases.lap(clock, phases.PANTOGRAPH_PREDICTOR, tick)
+        for c in range(n_c):
+            tick = _contact_pair(cat, pans, state, pred, columns, column_dof, c, t, u_lin, y_lin, clock, tick)
+        tick = phases.lap(clock, phases.CONTACT, tick)
         for j in range(n_d):
             dlin[j] = u_lin[d_m[j]] - u_lin[d_c[j]]
-        ok = solve_active_set(pred, pans, drop, state, corr)
-        if not ok:
+        tick = phases.lap(clock, phases.DROPPERS, tick)
+        if not solve_active_set(pred, pans, drop, state, corr):
             return step + 1
-        for c in range(n_c):  # corrections added to the linear predictor
-            if lam[c] != 0.0:
-                lo = zp_lo[c]
-                for i in range(min(width, n - lo)):
-                    u_lin[lo + i] += lam[c] * zp[c, i]
-        for j in range(n_d):
-            if s[j] != 0.0:
-                lo = Zd_lo[j]
-                for i in range(min(Zd.shape[1], n - lo)):
-                    u_lin[lo + i] += s[j] * Zd[j, i]
-        for i in range(n):  # Newmark update
-            an = a0 * (u_lin[i] - u[i]) - a2 * v[i] - a[i]
-            v[i] += 0.5 * dt * (a[i] + an)
-            a[i] = an
-            u[i] = u_lin[i]
-            pv[bw + i] = a0 * u[i] + a2 * v[i] + a[i]
-            qv[bw + i] = a1 * u[i] + v[i]
+        tick = phases.lap(clock, phases.ACTIVE_SET, tick)
+        _add_corrections(pred, drop, corr, u_lin)
+        tick = phases.lap(clock, phases.CORRECTIONS, tick)
+        _newmark_update(scheme, u_lin, u, v, a, pq)
+        tick = phases.lap(clock, phases.NEWMARK, tick)
         for p in range(n_p):
             z_head = _pantograph_update(pans, scheme, state, corr, p, y_lin[p], out, step + 1)
             if not abs(z_head) < 100.0:
                 return step + 1
-        for c in range(n_c):
-            out_force[step + 1, c] = lam[c]
-            if not (np.isfinite(lam[c]) and abs(lam[c]) < 1e6):
-                return step + 1
-        for j in range(n_d):
-            e = d_e0[j] + u[d_m[j]] - u[d_c[j]]
-            out_dropper[step + 1, j] = d_k[j] * (max(0.0, e) if tension_only else e)
-        for k in range(len(sup_dofs)):
-            out_uplift[step + 1, k] = u[sup_dofs[k]]
-        if not np.isfinite(u[d_c[0]]):
+        tick = phases.lap(clock, phases.PANTOGRAPH_UPDATE, tick)
+        if not _record(cat, drop, u, corr.contact, out, step + 1) or not np.isfinite(u[d_c[0]]):
             return step + 1
+        tick = phases.lap(clock, phases.RECORDING, tick)
     return -1
 
 
