@@ -108,9 +108,8 @@ def test_free_wave_travels_at_sqrt_tension_over_density():
     steps = 2000  # 0.4 s
     work = np.empty(n)
     for _ in range(steps):
-        pq = np.stack([a0 * u + a2 * vel + acc, np.zeros(n)], axis=1)
         out = np.empty(n)
-        band.step_solve(op, pq, work, out)
+        band.step_solve(op, a0 * u + a2 * vel + acc, np.zeros(n), work, out)
         an = a0 * (out - u) - a2 * vel - acc
         vel += 0.5 * dt * (acc + an)
         acc, u = an, out

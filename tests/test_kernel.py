@@ -28,9 +28,9 @@ def _product(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("bw", [2, 7, 11, 14, 20, 32])
 def test_step_solve_equals_the_banded_cholesky_solve(bw):
-    """Keff^-1 (M p + C q) with constrained rows zeroed, for every compiled row width."""
+    """Keff^-1 (M p + C q) with constrained rows zeroed, for every compiled row width (odd and even n)."""
     rng = np.random.default_rng(bw)
-    n = 400
+    n = 400 + bw % 2
     keff, M, C = _spd_band(n, bw, rng), _spd_band(n, bw, rng), _spd_band(n, bw, rng)
     free = np.ones(n)
     free[[0, 1, n - 1]] = 0.0
@@ -38,7 +38,7 @@ def test_step_solve_equals_the_banded_cholesky_solve(bw):
     assert op.forward.shape[1] >= bw and (bw < 4 or len(op.extra_cols) > 0)  # wide rows spill into the extras
     p, q = rng.standard_normal(n), rng.standard_normal(n)
     out, work = np.empty(n), np.empty(n)
-    band.step_solve(op, np.stack([p, q], axis=1), work, out)
+    band.step_solve(op, p, q, work, out)
     expected = np.empty(n)
     band.solve(band.cholesky(keff), (_product(M, p) + _product(C, q)) * free, expected)
     np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12 * np.abs(expected).max())

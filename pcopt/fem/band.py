@@ -1,8 +1,8 @@
 """Symmetric banded matrices in LAPACK lower storage: ``ab[k, j] = A[j + k, j]``.
 
 numba kernels for Cholesky factorisation, solves, windowed (local) solves and products, and the
-time step's solve (:func:`step_solve`: the product with M and C fused into a forward substitution
-whose rows keep their last values in registers, then the backward substitution).
+time step's solve (:func:`step_solve`: the product with M and C, then forward and backward
+substitutions whose rows keep their last values in registers).
 """
 from __future__ import annotations
 
@@ -117,7 +117,7 @@ def row_storage(ab: np.ndarray, bw: int) -> np.ndarray:
     return rows
 
 
-ROW_ENTRIES = 6  # M/C entries per row stored in the fixed-width rows of a StepOperator; more go to its extras
+ROW_ENTRIES = 6  # columns of a pair of rows of M and C stored in fixed-width arrays; more go to the extras
 WIDTHS = (8, 12, 16, 24, 32)  # row widths W of the step kernels (each compiled, W >= the half-bandwidth)
 
 
@@ -136,57 +136,88 @@ def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray)
         u = L[k, : n - k] / d[: n - k]  # U[j + k, j], j = 0 .. n - k - 1
         forward[k:, W - k] = u
         backward[n - 1 - np.arange(n - k), W - k] = u
-    # M and C on their joint sparsity, row by row: the first ROW_ENTRIES entries in fixed-width rows
+    # M and C on their joint sparsity by pairs of rows (2k, 2k + 1): the first ROW_ENTRIES columns of
+    # the pair's joint row in fixed-width arrays (one load of [p, q] serves both rows), the rest as extras
     wide = max(M.shape[0], C.shape[0]) - 1
     rm, rc = row_storage(M, wide), row_storage(C, wide)
-    r, off = np.nonzero((rm != 0.0) | (rc != 0.0))  # row-major: by row, then by column
+    r, off = np.nonzero((rm != 0.0) | (rc != 0.0))
     c, vals = r + off - wide, np.stack([rm[r, off], rc[r, off]], axis=1)
-    counts = np.bincount(r, minlength=n)
-    slot = np.arange(len(r)) - np.repeat(np.cumsum(counts) - counts, counts)
-    main, extra = slot < ROW_ENTRIES, slot >= ROW_ENTRIES
-    mc = np.zeros((n, ROW_ENTRIES, 2))
-    mc_cols = np.repeat(np.arange(n, dtype=np.int64)[:, None], ROW_ENTRIES, axis=1)
-    mc[r[main], slot[main]] = vals[main]
-    mc_cols[r[main], slot[main]] = c[main]
-    extra_ptr = np.concatenate([[0], np.cumsum(np.bincount(r[extra], minlength=n))]).astype(np.int64)
-    return StepOperator(forward=forward, backward=np.ascontiguousarray(backward), inv_d2=1.0 / d**2,
-                        free=np.asarray(free, dtype=float), mc=mc, mc_cols=mc_cols, extra_ptr=extra_ptr,
-                        extra_cols=c[extra].astype(np.int64), extra_mc=np.ascontiguousarray(vals[extra]))
+    pair = r // 2
+    order = np.lexsort((c, pair))
+    r, c, pair, vals = r[order], c[order], pair[order], vals[order]
+    first = np.ones(len(c), dtype=bool)
+    first[1:] = (pair[1:] != pair[:-1]) | (c[1:] != c[:-1])
+    slot = np.cumsum(first) - 1  # index of the entry's column among all pairs' distinct columns
+    pair_first = np.minimum(np.searchsorted(pair, np.arange((n + 1) // 2)), len(pair) - 1)
+    slot -= slot[pair_first][pair]  # column number within its pair
+    main = slot < ROW_ENTRIES
+    n_pairs = (n + 1) // 2
+    pair_cols = np.repeat(2 * np.arange(n_pairs, dtype=np.int64)[:, None], ROW_ENTRIES, axis=1)
+    pair_mc = np.zeros((n_pairs, ROW_ENTRIES, 2, 2))
+    pair_cols[pair[main], slot[main]] = c[main]
+    pair_mc[pair[main], slot[main], :, r[main] % 2] = vals[main]
+    by_row = np.lexsort((c[~main], r[~main]))
+    extra_r, extra_c, extra_v = r[~main][by_row], c[~main][by_row], vals[~main][by_row]
+    free = np.asarray(free, dtype=float)
+    return StepOperator(forward=forward, backward=np.ascontiguousarray(backward), inv_d2=1.0 / d**2, free=free,
+                        fixed=np.flatnonzero(free == 0.0).astype(np.int64), pair_mc=pair_mc, pair_cols=pair_cols,
+                        extra_rows=extra_r.astype(np.int64), extra_cols=extra_c.astype(np.int64),
+                        extra_mc=np.ascontiguousarray(extra_v))
 
 
 @njit(cache=True, fastmath={"contract"})
-def _forward(op, pq, w, window):
-    """w = U^-1 (M p + C q), zero on constrained rows; ``pq`` (n, 2) holds [p, q] per DOF.
+def _product(op, p, q, r):
+    """r = M p + C q, zero on constrained rows. (The pairs' loop is written out: a helper returning
+    the two rows' sums doubles its time.)"""
+    mc, cols = op.pair_mc, op.pair_cols
+    n = len(r)
+    for k in range(n // 2):
+        sa = 0.0
+        sb = 0.0
+        for e in range(ROW_ENTRIES):
+            j = cols[k, e]
+            pj, qj = p[j], q[j]
+            sa += mc[k, e, 0, 0] * pj + mc[k, e, 1, 0] * qj
+            sb += mc[k, e, 0, 1] * pj + mc[k, e, 1, 1] * qj
+        r[2 * k] = sa
+        r[2 * k + 1] = sb
+    if n % 2:  # the last row has no partner
+        k, sa = n // 2, 0.0
+        for e in range(ROW_ENTRIES):
+            j = cols[k, e]
+            sa += mc[k, e, 0, 0] * p[j] + mc[k, e, 1, 0] * q[j]
+        r[n - 1] = sa
+    for t in range(len(op.extra_rows)):
+        j = op.extra_cols[t]
+        r[op.extra_rows[t]] += op.extra_mc[t, 0] * p[j] + op.extra_mc[t, 1] * q[j]
+    for i in op.fixed:
+        r[i] = 0.0
+
+
+@njit(cache=True, fastmath={"contract"})
+def _forward(fw, w, first, last, window):
+    """w[first:last + 1] = U^-1 w on those rows, in place, the rows before ``first`` taken as zero.
 
     ``window`` (zeros) carries the last W values of w in registers, oldest first; its length, a
     compile-time constant, is the row width W. Only the newest value is on the row-to-row
     dependency chain (one multiply-add per row).
     """
-    fw, mc, cols, free = op.forward, op.mc, op.mc_cols, op.free
-    xp, xc, xmc = op.extra_ptr, op.extra_cols, op.extra_mc
     W = len(window)
-    for i in range(fw.shape[0]):
-        r = 0.0
-        for e in range(ROW_ENTRIES):
-            j = cols[i, e]
-            r += mc[i, e, 0] * pq[j, 0] + mc[i, e, 1] * pq[j, 1]
-        for t in range(xp[i], xp[i + 1]):
-            j = xc[t]
-            r += xmc[t, 0] * pq[j, 0] + xmc[t, 1] * pq[j, 1]
+    for i in range(first, last + 1):
         s = 0.0
         for k in range(W - 1):
             s += fw[i, k] * window[k]
-        s = (r * free[i] - s) - fw[i, W - 1] * window[W - 1]
+        s = (w[i] - s) - fw[i, W - 1] * window[W - 1]
         window = window[1:] + (s,)
         w[i] = s
 
 
 @njit(cache=True, fastmath={"contract"})
-def _backward(op, w, out, window):
-    """out = U^-T D^-1 w, the rows last to first (see :func:`_forward` for ``window``)."""
-    bk, inv_d2 = op.backward, op.inv_d2
+def _backward(bk, inv_d2, w, out, first, last, window):
+    """out[first:last + 1] = U^-T D^-1 w on those rows, last to first, the rows after ``last`` taken
+    as zero (``out`` may be ``w``; see :func:`_forward` for ``window``)."""
     n, W = bk.shape[0], len(window)
-    for r in range(n):
+    for r in range(n - 1 - last, n - first):  # counting up: a loop counting down is half as fast here
         i = n - 1 - r
         s = 0.0
         for k in range(W - 1):
@@ -197,55 +228,46 @@ def _backward(op, w, out, window):
 
 
 @njit(cache=True)
-def step_solve(op, pq, w, out):
-    """out = Keff^-1 (M p + C q) for the StepOperator ``op`` (bundles.StepOperator); ``pq`` (n, 2)
-    holds [p, q] per DOF, ``w`` (n,) is work. The product is fused into the forward substitution."""
+def _substitute(op, w, out, start, first, last, window):
+    _forward(op.forward, w, start, last, window)
+    _backward(op.backward, op.inv_d2, w, out, first, last, window)
+
+
+@njit(cache=True)
+def _solve_rows(op, w, out, start, first, last):
+    """out[first:last + 1] = Keff^-1 w with w zero before row ``start`` and the substitutions cut at
+    ``last`` (the whole solve for start = first = 0, last = n - 1), for the row width of ``op``."""
     W = op.forward.shape[1]
     if W == 8:
-        _forward(op, pq, w, (0.0,) * 8)
-        _backward(op, w, out, (0.0,) * 8)
+        _substitute(op, w, out, start, first, last, (0.0,) * 8)
     elif W == 12:
-        _forward(op, pq, w, (0.0,) * 12)
-        _backward(op, w, out, (0.0,) * 12)
+        _substitute(op, w, out, start, first, last, (0.0,) * 12)
     elif W == 16:
-        _forward(op, pq, w, (0.0,) * 16)
-        _backward(op, w, out, (0.0,) * 16)
+        _substitute(op, w, out, start, first, last, (0.0,) * 16)
     elif W == 24:
-        _forward(op, pq, w, (0.0,) * 24)
-        _backward(op, w, out, (0.0,) * 24)
+        _substitute(op, w, out, start, first, last, (0.0,) * 24)
     else:
-        _forward(op, pq, w, (0.0,) * 32)
-        _backward(op, w, out, (0.0,) * 32)
+        _substitute(op, w, out, start, first, last, (0.0,) * 32)
+
+
+@njit(cache=True)
+def step_solve(op, p, q, w, out):
+    """out = Keff^-1 (M p + C q) for the StepOperator ``op`` (bundles.StepOperator); ``w`` (n,) is work."""
+    _product(op, p, q, w)
+    _solve_rows(op, w, out, 0, 0, len(w) - 1)
 
 
 @njit(cache=True)
 def window_columns(op, lo, hi, dofs, Z):
     """Z[k, : hi - lo + 1] = Keff^-1 e_dofs[k] on the DOF window [lo, hi] (lo <= dofs <= hi).
 
-    The substitutions with the global factor start at the loads and stop at the window's edges:
+    The substitutions with the global factor start at the load and stop at the window's edges:
     the response of the mass-dominated Keff decays within the window (initial.influence_pad),
     so what is left out is below the window tolerance.
     """
-    fw, bk, inv_d2 = op.forward, op.backward, op.inv_d2
-    n, W = fw.shape
-    m, K = hi - lo + 1, len(dofs)
-    y = np.zeros((K, W + m + W))  # row i of the window at W + i - lo; zeros either side
-    first = dofs.min()
-    for i in range(first, hi + 1):
-        at = W + i - lo
-        for k in range(K):
-            s = 1.0 if i == dofs[k] else 0.0
-            for d in range(1, W + 1):
-                s -= fw[i, W - d] * y[k, at - d]
-            y[k, at] = s
-    for i in range(first, hi + 1):
-        for k in range(K):
-            y[k, W + i - lo] *= inv_d2[i]
-    for i in range(hi, lo - 1, -1):
-        at = W + i - lo
-        for k in range(K):
-            s = y[k, at]
-            for d in range(1, W + 1):
-                s -= bk[n - 1 - i, W - d] * y[k, at + d]
-            y[k, at] = s
-    Z[:, :m] = y[:, W: W + m]
+    y = np.zeros(hi + 1)
+    for k in range(len(dofs)):
+        y[lo:] = 0.0
+        y[dofs[k]] = 1.0
+        _solve_rows(op, y, y, dofs[k], lo, hi)
+        Z[k, : hi - lo + 1] = y[lo:]

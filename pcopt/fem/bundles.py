@@ -28,10 +28,11 @@ class StepOperator(NamedTuple):
     backward: np.ndarray  # (n, W) the transposed rows, last row first: backward[n - 1 - i, W - d] = U[i + d, i]
     inv_d2: np.ndarray  # (n,) 1 / D
     free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones (right-hand side zeroed)
-    mc: np.ndarray  # (n, band.ROW_ENTRIES, 2) [M, C] entries of each row (0 where a row has fewer)
-    mc_cols: np.ndarray  # (n, band.ROW_ENTRIES) int, their columns (padding: the row itself)
-    extra_ptr: np.ndarray  # (n + 1,) int, CSR pointers of the entries beyond band.ROW_ENTRIES (rare)
-    extra_cols: np.ndarray  # (n_extra,) int
+    fixed: np.ndarray  # (n_fixed,) int, the constrained DOFs
+    pair_mc: np.ndarray  # (ceil(n / 2), band.ROW_ENTRIES, 2, 2) [M, C] of rows [2k, 2k + 1] at pair_cols[k]
+    pair_cols: np.ndarray  # (ceil(n / 2), band.ROW_ENTRIES) int, the joint columns of the two rows (0-padded)
+    extra_rows: np.ndarray  # (n_extra,) int, rows of the entries beyond a pair's band.ROW_ENTRIES columns (rare)
+    extra_cols: np.ndarray  # (n_extra,) int, their columns
     extra_mc: np.ndarray  # (n_extra, 2) [M, C]
 
 

@@ -155,16 +155,16 @@ def _add_corrections(pred, drop, corr, u_lin):
 
 
 @njit(cache=True)
-def _newmark_update(scheme, u_new, u, v, a, pq):
-    """Average-acceleration update of (u, v, a) to ``u_new``; ``pq`` the next step's [p, q]."""
+def _newmark_update(scheme, u_new, u, v, a, p, q):
+    """Average-acceleration update of (u, v, a) to ``u_new``; (p, q) of the next step's right-hand side."""
     a0, a1, a2, dt = scheme.a0, scheme.a1, scheme.a2, scheme.dt
     for i in range(len(u)):
-        an = a0 * (u_new[i] - u[i]) - a2 * v[i] - a[i]
-        v[i] += 0.5 * dt * (a[i] + an)
-        a[i] = an
-        u[i] = u_new[i]
-        pq[i, 0] = a0 * u[i] + a2 * v[i] + a[i]
-        pq[i, 1] = a1 * u[i] + v[i]
+        un = u_new[i]
+        an = a0 * (un - u[i]) - a2 * v[i] - a[i]
+        vn = v[i] + 0.5 * dt * (a[i] + an)
+        u[i], v[i], a[i] = un, vn, an
+        p[i] = a0 * un + a2 * vn + an
+        q[i] = a1 * un + vn
 
 
 @njit(cache=True)
@@ -191,8 +191,8 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps, clock=None):
     ``pans`` bundles.Pantographs; ``state`` (bundles.State) and ``out`` (bundles.Outputs) are
     updated in place; ``clock`` (optional, len(phases.PHASES) int64) accumulates cycles per phase.
 
-    Work arrays: ``pq`` (n, 2) [p, q] = [a0 u + a2 v + a, a1 u + v], the right-hand side is
-    M p + C q; ``w`` (n,) the forward substitution; ``u_lin`` (n,) the linear predictor, then
+    Work arrays: ``p_m`` = a0 u + a2 v + a and ``q_c`` = a1 u + v (n,), the right-hand side is
+    M p_m + C q_c; ``w`` (n,) the forward substitution; ``u_lin`` (n,) the linear predictor, then
     with the corrections; ``columns`` (n_c, 4, width) each pair's unit-load responses of the
     four DOFs of its element, first DOF ``column_dof``; ``y_lin`` (n_p, n_s) the pantographs'
     linear predictors; ``pred`` (bundles.StepPredictor) and ``corr`` (bundles.Corrections)
@@ -201,10 +201,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps, clock=None):
     u, v, a = state.u, state.v, state.a
     n, n_p, n_d, n_s, n_c = len(u), len(pans.x0), len(drop.contact_dof), pans.M.shape[0], len(pans.pair_pantograph)
     a0, a1, a2 = scheme.a0, scheme.a1, scheme.a2
-    pq = np.empty((n, 2))
-    for i in range(n):
-        pq[i, 0] = a0 * u[i] + a2 * v[i] + a[i]
-        pq[i, 1] = a1 * u[i] + v[i]
+    p_m, q_c = a0 * u + a2 * v + a, a1 * u + v
     w = np.empty(n)
     u_lin = np.empty(n)
     width = 2 * cat.pad + 8
@@ -220,7 +217,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps, clock=None):
     tick = phases.start(clock)
     for step in range(n_steps):
         t = (step + 1) * scheme.dt
-        band.step_solve(cat.step, pq, w, u_lin)
+        band.step_solve(cat.step, p_m, q_c, w, u_lin)
         tick = phases.lap(clock, phases.SOLVE, tick)
         for p in range(n_p):
             _pantograph_predictor(pans, scheme, state, p, y_lin[p], pred, step + 1)
@@ -237,7 +234,7 @@ def integrate(cat, scheme, drop, pans, state, out, n_steps, clock=None):
         tick = phases.lap(clock, phases.ACTIVE_SET, tick)
         _add_corrections(pred, drop, corr, u_lin)
         tick = phases.lap(clock, phases.CORRECTIONS, tick)
-        _newmark_update(scheme, u_lin, u, v, a, pq)
+        _newmark_update(scheme, u_lin, u, v, a, p_m, q_c)
         tick = phases.lap(clock, phases.NEWMARK, tick)
         for p in range(n_p):
             z_head = _pantograph_update(pans, scheme, state, corr, p, y_lin[p], out, step + 1)

@@ -11,7 +11,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-PHASES = ("linear predictor (M p + C q fused with the banded solve)", "pantograph predictors",
+PHASES = ("linear predictor (M p + C q, banded solve)", "pantograph predictors",
           "contact point, gap and response", "contact responses of a new element", "dropper stretch",
           "active set", "corrections added", "Newmark update", "pantograph updates", "recording")
 SOLVE, PANTOGRAPH_PREDICTOR, CONTACT, NEW_ELEMENT, DROPPERS, ACTIVE_SET, CORRECTIONS, NEWMARK, \
