@@ -131,11 +131,9 @@ def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray)
     if W is None:
         raise ValueError(f"half-bandwidth {bw} is above the step kernels' widest rows ({WIDTHS[-1]})")
     d = L[0]
-    forward, backward = np.zeros((n, W)), np.zeros((n, W))
+    forward = np.zeros((n + W, W))  # W zero rows past the end: the backward pass reads them as zero
     for k in range(1, bw + 1):
-        u = L[k, : n - k] / d[: n - k]  # U[j + k, j], j = 0 .. n - k - 1
-        forward[k:, W - k] = u
-        backward[n - 1 - np.arange(n - k), W - k] = u
+        forward[k:n, W - k] = L[k, : n - k] / d[: n - k]  # U[j + k, j], j = 0 .. n - k - 1
     # M and C on their joint sparsity by pairs of rows (2k, 2k + 1): the first ROW_ENTRIES columns of
     # the pair's joint row in fixed-width arrays (one load of [p, q] serves both rows), the rest as extras
     wide = max(M.shape[0], C.shape[0]) - 1
@@ -159,7 +157,7 @@ def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray)
     by_row = np.lexsort((c[~main], r[~main]))
     extra_r, extra_c, extra_v = r[~main][by_row], c[~main][by_row], vals[~main][by_row]
     free = np.asarray(free, dtype=float)
-    return StepOperator(forward=forward, backward=np.ascontiguousarray(backward), inv_d2=1.0 / d**2, free=free,
+    return StepOperator(forward=forward, inv_d2=1.0 / d**2, free=free,
                         fixed=np.flatnonzero(free == 0.0).astype(np.int64), pair_mc=pair_mc, pair_cols=pair_cols,
                         extra_rows=extra_r.astype(np.int64), extra_cols=extra_c.astype(np.int64),
                         extra_mc=np.ascontiguousarray(extra_v))
@@ -213,16 +211,17 @@ def _forward(fw, w, first, last, window):
 
 
 @njit(cache=True, fastmath={"contract"})
-def _backward(bk, inv_d2, w, out, first, last, window):
+def _backward(fw, inv_d2, w, out, first, last, window):
     """out[first:last + 1] = U^-T D^-1 w on those rows, last to first, the rows after ``last`` taken
-    as zero (``out`` may be ``w``; see :func:`_forward` for ``window``)."""
-    n, W = bk.shape[0], len(window)
+    as zero (``out`` may be ``w``; see :func:`_forward` for ``window``). Column i of U below the
+    diagonal is read along a diagonal of the forward rows, fw[i + k, W - k] = U[i + k, i]."""
+    n, W = len(inv_d2), len(window)
     for r in range(n - 1 - last, n - first):  # counting up: a loop counting down is half as fast here
         i = n - 1 - r
         s = 0.0
-        for k in range(W - 1):
-            s += bk[r, k] * window[k]
-        s = (w[i] * inv_d2[i] - s) - bk[r, W - 1] * window[W - 1]
+        for m in range(W - 1):
+            s += fw[i + W - m, m] * window[m]
+        s = (w[i] * inv_d2[i] - s) - fw[i + 1, W - 1] * window[W - 1]
         window = window[1:] + (s,)
         out[i] = s
 
@@ -230,7 +229,7 @@ def _backward(bk, inv_d2, w, out, first, last, window):
 @njit(cache=True)
 def _substitute(op, w, out, start, first, last, window):
     _forward(op.forward, w, start, last, window)
-    _backward(op.backward, op.inv_d2, w, out, first, last, window)
+    _backward(op.forward, op.inv_d2, w, out, first, last, window)
 
 
 @njit(cache=True)

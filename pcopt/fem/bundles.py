@@ -24,8 +24,7 @@ class StepOperator(NamedTuple):
     """One step's linear predictor u = Keff^-1 (M p + C q) (band.step_solve); Keff = U D U^T with U
     unit lower triangular, its band of half-width bw <= W kept in rows of W values, oldest first."""
 
-    forward: np.ndarray  # (n, W) forward[i, W - d] = U[i, i - d] (d = 1..W, 0 beyond the band)
-    backward: np.ndarray  # (n, W) the transposed rows, last row first: backward[n - 1 - i, W - d] = U[i + d, i]
+    forward: np.ndarray  # (n + W, W) forward[i, W - d] = U[i, i - d] (d = 1..W, 0 beyond the band and past row n)
     inv_d2: np.ndarray  # (n,) 1 / D
     free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones (right-hand side zeroed)
     fixed: np.ndarray  # (n_fixed,) int, the constrained DOFs
