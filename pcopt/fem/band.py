@@ -134,33 +134,47 @@ def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray)
     forward = np.zeros((n + W, W))  # W zero rows past the end: the backward pass reads them as zero
     for k in range(1, bw + 1):
         forward[k:n, W - k] = L[k, : n - k] / d[: n - k]  # U[j + k, j], j = 0 .. n - k - 1
-    # M and C on their joint sparsity by pairs of rows (2k, 2k + 1): the first ROW_ENTRIES columns of
-    # the pair's joint row in fixed-width arrays (one load of [p, q] serves both rows), the rest as extras
     wide = max(M.shape[0], C.shape[0]) - 1
-    rm, rc = row_storage(M, wide), row_storage(C, wide)
-    r, off = np.nonzero((rm != 0.0) | (rc != 0.0))
-    c, vals = r + off - wide, np.stack([rm[r, off], rc[r, off]], axis=1)
-    pair = r // 2
-    order = np.lexsort((c, pair))
-    r, c, pair, vals = r[order], c[order], pair[order], vals[order]
-    first = np.ones(len(c), dtype=bool)
-    first[1:] = (pair[1:] != pair[:-1]) | (c[1:] != c[:-1])
-    slot = np.cumsum(first) - 1  # index of the entry's column among all pairs' distinct columns
-    pair_first = np.minimum(np.searchsorted(pair, np.arange((n + 1) // 2)), len(pair) - 1)
-    slot -= slot[pair_first][pair]  # column number within its pair
-    main = slot < ROW_ENTRIES
-    n_pairs = (n + 1) // 2
-    pair_cols = np.repeat(2 * np.arange(n_pairs, dtype=np.int64)[:, None], ROW_ENTRIES, axis=1)
-    pair_mc = np.zeros((n_pairs, ROW_ENTRIES, 2, 2))
-    pair_cols[pair[main], slot[main]] = c[main]
-    pair_mc[pair[main], slot[main], :, r[main] % 2] = vals[main]
-    by_row = np.lexsort((c[~main], r[~main]))
-    extra_r, extra_c, extra_v = r[~main][by_row], c[~main][by_row], vals[~main][by_row]
+    pair_mc, pair_cols, extra_rows, extra_cols, extra_mc = _pair_storage(row_storage(M, wide), row_storage(C, wide))
     free = np.asarray(free, dtype=float)
     return StepOperator(forward=forward, inv_d2=1.0 / d**2, free=free,
                         fixed=np.flatnonzero(free == 0.0).astype(np.int64), pair_mc=pair_mc, pair_cols=pair_cols,
-                        extra_rows=extra_r.astype(np.int64), extra_cols=extra_c.astype(np.int64),
-                        extra_mc=np.ascontiguousarray(extra_v))
+                        extra_rows=extra_rows, extra_cols=extra_cols, extra_mc=extra_mc)
+
+
+@njit(cache=True)
+def _pair_storage(rm, rc):
+    """M and C (full rows, :func:`row_storage`) on their joint sparsity by pairs of rows (2k, 2k + 1):
+    the first ROW_ENTRIES columns of the pair's joint row in fixed-width arrays (one load of p and q
+    serves both rows), the rest as extras (rows, columns, [M, C])."""
+    n, wide = rm.shape[0], (rm.shape[1] - 1) // 2
+    n_pairs = (n + 1) // 2
+    pair_cols = np.empty((n_pairs, ROW_ENTRIES), dtype=np.int64)
+    pair_mc = np.zeros((n_pairs, ROW_ENTRIES, 2, 2))
+    size = n * rm.shape[1]  # room for every entry
+    extra_rows, extra_cols, extra_mc = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64), np.empty((size, 2))
+    n_extra = 0
+    for k in range(n_pairs):
+        pair_cols[k, :] = 2 * k  # padding: a column of the pair, with zero entries
+        e = 0
+        for col in range(max(0, 2 * k - wide), min(n, 2 * k + 2 + wide)):  # the pair's columns in order
+            used = False
+            for row in range(2 * k, min(n, 2 * k + 2)):
+                off = col - row + wide
+                if 0 <= off <= 2 * wide and (rm[row, off] != 0.0 or rc[row, off] != 0.0):
+                    if e < ROW_ENTRIES:
+                        pair_mc[k, e, 0, row - 2 * k] = rm[row, off]
+                        pair_mc[k, e, 1, row - 2 * k] = rc[row, off]
+                    else:
+                        extra_rows[n_extra], extra_cols[n_extra] = row, col
+                        extra_mc[n_extra, 0], extra_mc[n_extra, 1] = rm[row, off], rc[row, off]
+                        n_extra += 1
+                    used = True
+            if used:
+                if e < ROW_ENTRIES:
+                    pair_cols[k, e] = col
+                e += 1
+    return pair_mc, pair_cols, extra_rows[:n_extra].copy(), extra_cols[:n_extra].copy(), extra_mc[:n_extra].copy()
 
 
 @njit(cache=True, fastmath={"contract"})
