@@ -1,6 +1,6 @@
 """Simulator speed: wall_s of the reference runs against baselines measured in the same run.
 
-    python benchmarks/simulator.py [--repeats 5]
+    python benchmarks/simulator.py [--repeats 5] [--no-first-call]
 
 Prints the median wall_s (model description to statistics, JIT excluded) of the EN 50318:2002
 run at 300 km/h and the benchmark catenary at 160 km/h, the first-call JIT cost with an empty
@@ -37,10 +37,12 @@ FIRST_CALL = ("import time; t = time.perf_counter(); from pcopt.model import *; 
               "print(time.perf_counter() - t, r.wall_s)")
 
 
-def median_wall(model: str, speed_kmh: float, repeats: int) -> float:
+def median_wall(model: str, speed_kmh: float, repeats: int) -> tuple[float, float, float]:
+    """(median, min, max) of wall_s over ``repeats`` runs."""
     cat, pan = builtin_catenary(model), builtin_pantograph(model)
     simulate(cat, pan, Scenario.at_kmh(speed_kmh))  # compile / load the JIT cache
-    return statistics.median(simulate(cat, pan, Scenario.at_kmh(speed_kmh)).wall_s for _ in range(repeats))
+    walls = [simulate(cat, pan, Scenario.at_kmh(speed_kmh)).wall_s for _ in range(repeats)]
+    return statistics.median(walls), min(walls), max(walls)
 
 
 def n_steps(model: str, speed_kmh: float, dt: float) -> int:
@@ -118,19 +120,21 @@ def first_call() -> tuple[float, float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--no-first-call", action="store_true", help="skip the first-call (JIT) measurement")
     args = parser.parse_args()
-    cold, warm, wall_first = first_call()
-    print(f"first call, empty JIT cache: {cold:.2f} s (of which wall_s {wall_first:.2f} s); "
-          f"first call, warm disk cache: {warm:.2f} s")
-    print("| run | wall_s median (s) | target (s) | LAPACK dpbtrs loop, 0.25 m mesh (s) | ratio | "
+    if not args.no_first_call:
+        cold, warm, wall_first = first_call()
+        print(f"first call, empty JIT cache: {cold:.2f} s (of which wall_s {wall_first:.2f} s); "
+              f"first call, warm disk cache: {warm:.2f} s")
+    print("| run | wall_s median (min-max) (s) | target (s) | LAPACK dpbtrs loop, 0.25 m mesh (s) | ratio | "
           "scipy splu loop (s) | ratio |")
     print("|---|---|---|---|---|---|---|")
-    targets = {"en50318-2002": 0.7, "benchmark": 1.3}
+    targets = {"en50318-2002": "0.30 (ratio 0.29)", "benchmark": "1.3"}
     for model, speed in CASES:
-        wall = median_wall(model, speed, args.repeats)
+        wall, fastest, slowest = median_wall(model, speed, args.repeats)
         lapack, n_dof = lapack_loop(model, speed, args.repeats)
         naive = straightforward_loop(model, speed, args.repeats)
-        print(f"| {model} {speed:.0f} km/h | {wall:.3f} | {targets[model]} | {lapack:.3f} ({n_dof} DOFs) | "
+        print(f"| {model} {speed:.0f} km/h | {wall:.3f} ({fastest:.3f}-{slowest:.3f}) | {targets[model]} | {lapack:.3f} ({n_dof} DOFs) | "
               f"{wall / lapack:.2f} | {naive:.3f} | {wall / naive:.2f} |")
 
 

@@ -11,9 +11,10 @@ the median over the repeats of the scaled microseconds per step, and the spread 
 then the process time of the plain run (no counters) and ns per unknown per step.
 
 ``--reference PATH`` (a checkout of an earlier commit, e.g. ``git archive <commit> | tar -x -C PATH``)
-also runs the cases there in a subprocess and prints the largest difference of the full
-contact-force, uplift and dropper-force histories relative to their peak, and the ratio of
-the plain kernels' process times, measured in the same run.
+also runs the four cases and EN 50318 at 300 km/h with bump stops and direction-dependent
+dampers on the head (LINKS) there and here in subprocesses and prints the largest difference
+of the full contact-force, stop-force, uplift and dropper-force histories relative to their
+peak, and the ratio of the plain kernels' process times, measured in the same run.
 
 Before this kernel (commit 70b8c2e, measured with a timed copy of its kernel, EN 50318 300 km/h,
 per step of ~101 us process time): the fused product + banded solve ~80 %, Newmark update ~5 %,
@@ -36,16 +37,24 @@ sys.path.insert(0, ROOT)
 
 CASES = (("en50318-2002", "en50318-2002", 300.0, 1), ("benchmark", "benchmark", 160.0, 1),
          ("overlap-4span", "benchmark", 300.0, 2), ("stitched-400", "benchmark", 400.0, 1))
+LINKS = dict(stop_clearance_up=0.005, stop_clearance_down=0.005, stop_stiffness=2e4, damping_extension=30.0,
+             damping_compression=70.0)  # on the head stage of the EN 50318 pantograph: stops and dampers engage
 HISTORIES = """
-import sys, numpy as np
+import dataclasses, sys, numpy as np
 from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
 from pcopt.simulator import simulate
 out = {}
-for cat, pan, v, n_p in %r:
-    r = simulate(builtin_catenary(cat), builtin_pantograph(pan), Scenario.at_kmh(v, n_pantographs=n_p))
-    key = f"{cat} {v:.0f} km/h"
+for cat, pan, v, n_p in %r + (("en50318-2002", "en50318-2002 with head stops", 300.0, 1),):
+    pantograph = builtin_pantograph(pan.split()[0])
+    if pan.endswith("stops"):
+        stages = list(pantograph.stages)
+        stages[-1] = dataclasses.replace(stages[-1], **%r)
+        pantograph = dataclasses.replace(pantograph, stages=tuple(stages))
+    r = simulate(builtin_catenary(cat), pantograph, Scenario.at_kmh(v, n_pantographs=n_p))
+    key = f"{cat} {v:.0f} km/h" + (" (head stops, dampers)" if pan.endswith("stops") else "")
     for i, p in enumerate(r.pantographs):
         out[f"{key}|force {i}"] = p.force_raw if p.force_per_wire is None else p.force_per_wire
+        out[f"{key}|stop force {i}"] = p.stop_force
     out[f"{key}|uplift"], out[f"{key}|dropper"] = r.support_uplift, r.dropper_force
 np.savez(sys.argv[1], **out)
 """
@@ -122,7 +131,7 @@ def _compare(reference: str, repeats: int) -> None:
         files = {}
         for name, env in (("reference", env_ref), ("this", env_new)):
             files[name] = os.path.join(tmp, f"{name}.npz")
-            subprocess.run([sys.executable, "-c", HISTORIES % (CASES,), files[name]], env=env, check=True, cwd=tmp)
+            subprocess.run([sys.executable, "-c", HISTORIES % (CASES, LINKS), files[name]], env=env, check=True, cwd=tmp)
         old, new = np.load(files["reference"]), np.load(files["this"])
         print("\n| history | max abs difference / peak |")
         print("|---|---|")

@@ -4,13 +4,19 @@ The catenary's time-stepping matrix K + a0 M + a1 C is factorised once. The two
 non-linearities, unilateral penalty contact at the exact point along the element (Hermite
 interpolation) and tension-only droppers, enter as a few correction forces whose responses
 are local (the time-stepping matrix is mass-dominated, so a point load's response decays
-within a few elements): each correction's response is a windowed solve, and a small dense
-active-set problem for the contact forces and slack-dropper corrections is solved inside
-every step until the contact and slack sets stop changing (nothing is lagged by a step).
+within a few elements): each correction's response is a windowed solve (a contact element's
+four unit-load columns once per element, band.window_columns), and a small dense active-set
+problem for the contact forces and slack-dropper corrections is solved inside every step
+until the contact and slack sets stop changing (nothing is lagged by a step).
 Contact unknowns are (pantograph head, contact wire) pairs: a head over several contact wires
 (an overlap) touches each unilaterally with its own penalty, the forces adding on the head.
 The pantographs are condensed chains; bump stops and direction-dependent dampers of their
 stages are further unknowns of the same in-step problem (see corrections.py).
+
+A step of :func:`integrate`, phase by phase (pcopt.fem.phases names them and can time them):
+the linear predictor (band.step_solve), the pantographs' predictors, each contact pair's gap
+and response (:func:`_contact_pair`), the droppers' stretch, the active set, the corrections
+added (:func:`_add_corrections`), the Newmark update, the pantographs' updates, the recording.
 """
 from __future__ import annotations
 
