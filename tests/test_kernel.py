@@ -26,9 +26,10 @@ def _product(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@pytest.mark.parametrize("bw", [2, 7, 11, 14, 20, 32])
+@pytest.mark.parametrize("bw", [2, 7, 11, 14, 20])
 def test_step_solve_equals_the_banded_cholesky_solve(bw):
-    """Keff^-1 (M p + C q) with constrained rows zeroed, for every compiled row width (odd and even n)."""
+    """Keff^-1 (M p + C q) with constrained rows zeroed, for every compiled row width and a wider
+    band (plain loops), odd and even n."""
     rng = np.random.default_rng(bw)
     n = 400 + bw % 2
     keff, M, C = _spd_band(n, bw, rng), _spd_band(n, bw, rng), _spd_band(n, bw, rng)
@@ -44,30 +45,24 @@ def test_step_solve_equals_the_banded_cholesky_solve(bw):
     np.testing.assert_allclose(out, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
-def test_step_operator_refuses_bands_wider_than_its_kernels():
-    ab = _spd_band(80, band.WIDTHS[-1] + 1, np.random.default_rng(0))
-    with pytest.raises(ValueError, match="half-bandwidth"):
-        band.step_operator(band.cholesky(ab), ab, ab, np.ones(80))
-
-
-@pytest.mark.parametrize("bw", [7, 11])
+@pytest.mark.parametrize("bw", [7, 11, 20])
 def test_window_columns_are_the_full_responses_inside_the_window(bw):
     """Unit-load responses from substitutions cut at the window equal the full solve where the
     response has decayed below round-off at the window's edges."""
     rng = np.random.default_rng(10 + bw)
-    n = 600
+    n, half = 1000, 15 * bw  # the window: the loads +- half DOFs
     keff = _spd_band(n, bw, rng, mass_dominated=True)
     L = band.cholesky(keff)
     op = band.step_operator(L, keff, keff, np.ones(n))
-    dofs = np.array([297, 298, 301, 302], dtype=np.int64)
+    dofs = np.array([497, 498, 501, 502], dtype=np.int64)
     full = np.empty((4, n))
     for k, g in enumerate(dofs):
         e = np.zeros(n)
         e[g] = 1.0
         band.solve(L, e, full[k])
+    lo, hi = 497 - half, 502 + half
     peak = np.abs(full).max()
-    assert np.abs(full[:, :200]).max() < 1e-14 * peak and np.abs(full[:, 401:]).max() < 1e-14 * peak  # decayed
-    lo, hi = 200, 400
+    assert np.abs(full[:, :lo]).max() < 1e-14 * peak and np.abs(full[:, hi + 1:]).max() < 1e-14 * peak  # decayed
     Z = np.zeros((4, hi - lo + 1 + 5))
     band.window_columns(op, lo, hi, dofs, Z)
     np.testing.assert_allclose(Z[:, : hi - lo + 1], full[:, lo: hi + 1], rtol=0, atol=1e-13 * peak)

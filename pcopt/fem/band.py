@@ -118,7 +118,7 @@ def row_storage(ab: np.ndarray, bw: int) -> np.ndarray:
 
 
 ROW_ENTRIES = 6  # columns of a pair of rows of M and C stored in fixed-width arrays; more go to the extras
-WIDTHS = (8, 12, 16, 24, 32)  # row widths W of the step kernels (each compiled, W >= the half-bandwidth)
+WIDTHS = (8, 12, 16)  # row widths W with register kernels (each compiled into every caller); wider: plain loops
 
 
 def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray) -> StepOperator:
@@ -127,9 +127,8 @@ def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray)
     L L^T = U D U^T with U = L diag(1/L_jj) unit lower triangular, D = diag(L_jj^2).
     """
     bw, n = L.shape[0] - 1, L.shape[1]
-    W = next((w for w in WIDTHS if w >= max(bw, M.shape[0] - 1, C.shape[0] - 1)), None)
-    if W is None:
-        raise ValueError(f"half-bandwidth {bw} is above the step kernels' widest rows ({WIDTHS[-1]})")
+    wide = max(bw, M.shape[0] - 1, C.shape[0] - 1)
+    W = next((w for w in WIDTHS if w >= wide), wide)
     d = L[0]
     forward = np.zeros((n + W, W))  # W zero rows past the end: the backward pass reads them as zero
     for k in range(1, bw + 1):
@@ -241,6 +240,23 @@ def _backward(fw, inv_d2, w, out, first, last, window):
 
 
 @njit(cache=True)
+def _substitute_wide(op, w, out, start, first, last):
+    """:func:`_substitute` for rows wider than WIDTHS: plain loops over the band."""
+    fw, inv_d2 = op.forward, op.inv_d2
+    W = fw.shape[1]
+    for i in range(start, last + 1):
+        s = w[i]
+        for k in range(max(0, W - (i - start)), W):
+            s -= fw[i, k] * w[i - W + k]
+        w[i] = s
+    for i in range(last, first - 1, -1):
+        s = w[i] * inv_d2[i]
+        for k in range(1, min(W, last - i) + 1):
+            s -= fw[i + k, W - k] * out[i + k]
+        out[i] = s
+
+
+@njit(cache=True)
 def _substitute(op, w, out, start, first, last, window):
     _forward(op.forward, w, start, last, window)
     _backward(op.forward, op.inv_d2, w, out, first, last, window)
@@ -257,10 +273,8 @@ def _solve_rows(op, w, out, start, first, last):
         _substitute(op, w, out, start, first, last, (0.0,) * 12)
     elif W == 16:
         _substitute(op, w, out, start, first, last, (0.0,) * 16)
-    elif W == 24:
-        _substitute(op, w, out, start, first, last, (0.0,) * 24)
     else:
-        _substitute(op, w, out, start, first, last, (0.0,) * 32)
+        _substitute_wide(op, w, out, start, first, last)
 
 
 @njit(cache=True)
