@@ -1,11 +1,15 @@
 """Symmetric banded matrices in LAPACK lower storage: ``ab[k, j] = A[j + k, j]``.
 
-numba kernels for Cholesky factorisation, solves, windowed (local) solves and products.
+numba kernels for Cholesky factorisation, solves, windowed (local) solves and products, and the
+time step's solve (:func:`step_solve`: the product with M and C, then forward and backward
+substitutions whose rows keep their last values in registers).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from .bundles import StepOperator
 
 
 def add_entries(ab: np.ndarray, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> None:
@@ -103,65 +107,194 @@ def window_solve(ab, lo, hi, idx, vals):
     return out
 
 
-def row_storage(ab: np.ndarray) -> np.ndarray:
-    """Full rows of the symmetric band matrix: ``rows[i, bw + d] = A[i, i + d]`` for |d| <= bw."""
-    bw, n = ab.shape[0] - 1, ab.shape[1]
+def row_storage(ab: np.ndarray, bw: int) -> np.ndarray:
+    """Full rows of the symmetric band matrix ``ab`` (half-bandwidth <= bw): ``rows[i, bw + d] = A[i, i + d]``."""
+    n = ab.shape[1]
     rows = np.zeros((n, 2 * bw + 1))
-    for k in range(bw + 1):
+    for k in range(ab.shape[0]):
         rows[: n - k, bw + k] = ab[k, : n - k]  # A[j, j + k] = ab[k, j]
         rows[k:, bw - k] = ab[k, : n - k]  # A[j + k, j]
-    return np.ascontiguousarray(rows)
+    return rows
 
 
-def csr_pair(a: np.ndarray, b: np.ndarray):
-    """Two symmetric band matrices as CSR rows on their joint sparsity: (indptr, indices, a_values, b_values)."""
-    ra, rb = row_storage(a), row_storage(b)
-    bw, n = a.shape[0] - 1, a.shape[1]
-    keep = (ra != 0.0) | (rb != 0.0)
-    rows, offsets = np.nonzero(keep)
-    indptr = np.concatenate([[0], np.cumsum(np.count_nonzero(keep, axis=1))]).astype(np.int64)
-    return indptr, (rows + offsets - bw).astype(np.int64), ra[keep].copy(), rb[keep].copy()
+ROW_ENTRIES = 6  # columns of a pair of rows of M and C stored in fixed-width arrays; more go to the extras
+WIDTHS = (8, 12, 16)  # row widths W with register kernels (each compiled into every caller); wider: plain loops
 
 
-def factor_layouts(L: np.ndarray):
-    """Contiguous layouts of a band Cholesky factor for fast substitution.
+def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray) -> StepOperator:
+    """The arrays of :func:`step_solve` for the factor ``L`` (:func:`cholesky`) and band matrices M, C.
 
-    Returns ``lrow[i, k] = L[i, i - bw + k]`` (k < bw), ``lcol[i, k] = L[i + k, i]`` (k >= 1)
-    and the inverse diagonal.
+    L L^T = U D U^T with U = L diag(1/L_jj) unit lower triangular, D = diag(L_jj^2).
     """
     bw, n = L.shape[0] - 1, L.shape[1]
-    lrow = np.zeros((n, bw + 1))
-    lcol = np.zeros((n, bw + 1))
+    wide = max(bw, M.shape[0] - 1, C.shape[0] - 1)
+    W = next((w for w in WIDTHS if w >= wide), wide)
+    d = L[0]
+    forward = np.zeros((n + W, W))  # W zero rows past the end: the backward pass reads them as zero
     for k in range(1, bw + 1):
-        lcol[: n - k, k] = L[k, : n - k]
-        lrow[k:, bw - k] = L[k, : n - k]
-    return np.ascontiguousarray(lrow), np.ascontiguousarray(lcol), 1.0 / L[0]
+        forward[k:n, W - k] = L[k, : n - k] / d[: n - k]  # U[j + k, j], j = 0 .. n - k - 1
+    wide = max(M.shape[0], C.shape[0]) - 1
+    pair_mc, pair_cols, extra_rows, extra_cols, extra_mc = _pair_storage(row_storage(M, wide), row_storage(C, wide))
+    free = np.asarray(free, dtype=float)
+    return StepOperator(forward=forward, inv_d2=1.0 / d**2, free=free,
+                        fixed=np.flatnonzero(free == 0.0).astype(np.int64), pair_mc=pair_mc, pair_cols=pair_cols,
+                        extra_rows=extra_rows, extra_cols=extra_cols, extra_mc=extra_mc)
 
 
-@njit(cache=True, fastmath=True)
-def step_solve(indptr, indices, m_values, c_values, p_pad, q_pad, free, lrow, lcol, inv_diag, y_pad, out):
-    """out = A^-1 (M p + C q): M and C as CSR rows (:func:`csr_pair`), the product fused into the
-    forward substitution.
+@njit(cache=True)
+def _pair_storage(rm, rc):
+    """M and C (full rows, :func:`row_storage`) on their joint sparsity by pairs of rows (2k, 2k + 1):
+    the first ROW_ENTRIES columns of the pair's joint row in fixed-width arrays (one load of p and q
+    serves both rows), the rest as extras (rows, columns, [M, C])."""
+    n, wide = rm.shape[0], (rm.shape[1] - 1) // 2
+    n_pairs = (n + 1) // 2
+    pair_cols = np.empty((n_pairs, ROW_ENTRIES), dtype=np.int64)
+    pair_mc = np.zeros((n_pairs, ROW_ENTRIES, 2, 2))
+    size = n * rm.shape[1]  # room for every entry
+    extra_rows, extra_cols, extra_mc = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64), np.empty((size, 2))
+    n_extra = 0
+    for k in range(n_pairs):
+        pair_cols[k, :] = 2 * k  # padding: a column of the pair, with zero entries
+        e = 0
+        for col in range(max(0, 2 * k - wide), min(n, 2 * k + 2 + wide)):  # the pair's columns in order
+            used = False
+            for row in range(2 * k, min(n, 2 * k + 2)):
+                off = col - row + wide
+                if 0 <= off <= 2 * wide and (rm[row, off] != 0.0 or rc[row, off] != 0.0):
+                    if e < ROW_ENTRIES:
+                        pair_mc[k, e, 0, row - 2 * k] = rm[row, off]
+                        pair_mc[k, e, 1, row - 2 * k] = rc[row, off]
+                    else:
+                        extra_rows[n_extra], extra_cols[n_extra] = row, col
+                        extra_mc[n_extra, 0], extra_mc[n_extra, 1] = rm[row, off], rc[row, off]
+                        n_extra += 1
+                    used = True
+            if used:
+                if e < ROW_ENTRIES:
+                    pair_cols[k, e] = col
+                e += 1
+    return pair_mc, pair_cols, extra_rows[:n_extra].copy(), extra_cols[:n_extra].copy(), extra_mc[:n_extra].copy()
 
-    ``p_pad``/``q_pad``/``y_pad`` hold their n values at offset bw with bw zeros either side;
-    ``free`` is 0 at constrained DOFs (right-hand side zeroed) and 1 elsewhere. Both
-    substitutions are written column-wise (each new value updates the next bw right-hand
-    sides at once), which keeps the serial dependency per row to one multiply-add.
+
+@njit(cache=True, fastmath={"contract"})
+def _product(op, p, q, r):
+    """r = M p + C q, zero on constrained rows. (The pairs' loop is written out: a helper returning
+    the two rows' sums doubles its time.)"""
+    mc, cols = op.pair_mc, op.pair_cols
+    n = len(r)
+    for k in range(n // 2):
+        sa = 0.0
+        sb = 0.0
+        for e in range(ROW_ENTRIES):
+            j = cols[k, e]
+            pj, qj = p[j], q[j]
+            sa += mc[k, e, 0, 0] * pj + mc[k, e, 1, 0] * qj
+            sb += mc[k, e, 0, 1] * pj + mc[k, e, 1, 1] * qj
+        r[2 * k] = sa
+        r[2 * k + 1] = sb
+    if n % 2:  # the last row has no partner
+        k, sa = n // 2, 0.0
+        for e in range(ROW_ENTRIES):
+            j = cols[k, e]
+            sa += mc[k, e, 0, 0] * p[j] + mc[k, e, 1, 0] * q[j]
+        r[n - 1] = sa
+    for t in range(len(op.extra_rows)):
+        j = op.extra_cols[t]
+        r[op.extra_rows[t]] += op.extra_mc[t, 0] * p[j] + op.extra_mc[t, 1] * q[j]
+    for i in op.fixed:
+        r[i] = 0.0
+
+
+@njit(cache=True, fastmath={"contract"})
+def _forward(fw, w, first, last, window):
+    """w[first:last + 1] = U^-1 w on those rows, in place, the rows before ``first`` taken as zero.
+
+    ``window`` (zeros) carries the last W values of w in registers, oldest first; its length, a
+    compile-time constant, is the row width W. Only the newest value is on the row-to-row
+    dependency chain (one multiply-add per row).
     """
-    n = len(inv_diag)
-    bw = lrow.shape[1] - 1
-    y_pad[:] = 0.0  # accumulates the updates of the forward pass
-    for i in range(n):
-        r = 0.0
-        for t in range(indptr[i], indptr[i + 1]):
-            j = indices[t] + bw
-            r += m_values[t] * p_pad[j] + c_values[t] * q_pad[j]
-        yi = (r * free[i] - y_pad[i + bw]) * inv_diag[i]
-        y_pad[i + bw] = yi
-        for k in range(1, bw + 1):
-            y_pad[i + bw + k] += lcol[i, k] * yi
-    for i in range(n - 1, -1, -1):
-        xi = y_pad[i + bw] * inv_diag[i]
-        out[i] = xi
-        for k in range(bw):
-            y_pad[i + k] -= lrow[i, k] * xi
+    W = len(window)
+    for i in range(first, last + 1):
+        s = 0.0
+        for k in range(W - 1):
+            s += fw[i, k] * window[k]
+        s = (w[i] - s) - fw[i, W - 1] * window[W - 1]
+        window = window[1:] + (s,)
+        w[i] = s
+
+
+@njit(cache=True, fastmath={"contract"})
+def _backward(fw, inv_d2, w, out, first, last, window):
+    """out[first:last + 1] = U^-T D^-1 w on those rows, last to first, the rows after ``last`` taken
+    as zero (``out`` may be ``w``; see :func:`_forward` for ``window``). Column i of U below the
+    diagonal is read along a diagonal of the forward rows, fw[i + k, W - k] = U[i + k, i]."""
+    n, W = len(inv_d2), len(window)
+    for r in range(n - 1 - last, n - first):  # counting up: a loop counting down is half as fast here
+        i = n - 1 - r
+        s = 0.0
+        for m in range(W - 1):
+            s += fw[i + W - m, m] * window[m]
+        s = (w[i] * inv_d2[i] - s) - fw[i + 1, W - 1] * window[W - 1]
+        window = window[1:] + (s,)
+        out[i] = s
+
+
+@njit(cache=True)
+def _substitute_wide(op, w, out, start, first, last):
+    """:func:`_substitute` for rows wider than WIDTHS: plain loops over the band."""
+    fw, inv_d2 = op.forward, op.inv_d2
+    W = fw.shape[1]
+    for i in range(start, last + 1):
+        s = w[i]
+        for k in range(max(0, W - (i - start)), W):
+            s -= fw[i, k] * w[i - W + k]
+        w[i] = s
+    for i in range(last, first - 1, -1):
+        s = w[i] * inv_d2[i]
+        for k in range(1, min(W, last - i) + 1):
+            s -= fw[i + k, W - k] * out[i + k]
+        out[i] = s
+
+
+@njit(cache=True)
+def _substitute(op, w, out, start, first, last, window):
+    _forward(op.forward, w, start, last, window)
+    _backward(op.forward, op.inv_d2, w, out, first, last, window)
+
+
+@njit(cache=True)
+def _solve_rows(op, w, out, start, first, last):
+    """out[first:last + 1] = Keff^-1 w with w zero before row ``start`` and the substitutions cut at
+    ``last`` (the whole solve for start = first = 0, last = n - 1), for the row width of ``op``."""
+    W = op.forward.shape[1]
+    if W == 8:
+        _substitute(op, w, out, start, first, last, (0.0,) * 8)
+    elif W == 12:
+        _substitute(op, w, out, start, first, last, (0.0,) * 12)
+    elif W == 16:
+        _substitute(op, w, out, start, first, last, (0.0,) * 16)
+    else:
+        _substitute_wide(op, w, out, start, first, last)
+
+
+@njit(cache=True)
+def step_solve(op, p, q, w, out):
+    """out = Keff^-1 (M p + C q) for the StepOperator ``op`` (bundles.StepOperator); ``w`` (n,) is work."""
+    _product(op, p, q, w)
+    _solve_rows(op, w, out, 0, 0, len(w) - 1)
+
+
+@njit(cache=True)
+def window_columns(op, lo, hi, dofs, Z):
+    """Z[k, : hi - lo + 1] = Keff^-1 e_dofs[k] on the DOF window [lo, hi] (lo <= dofs <= hi).
+
+    The substitutions with the global factor start at the load and stop at the window's edges:
+    the response of the mass-dominated Keff decays within the window (initial.influence_pad),
+    so what is left out is below the window tolerance.
+    """
+    y = np.zeros(hi + 1)
+    for k in range(len(dofs)):
+        y[lo:] = 0.0
+        y[dofs[k]] = 1.0
+        _solve_rows(op, y, y, dofs[k], lo, hi)
+        Z[k, : hi - lo + 1] = y[lo:]

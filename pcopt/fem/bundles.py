@@ -20,18 +20,25 @@ class Newmark(NamedTuple):
     dt: float  # s
 
 
+class StepOperator(NamedTuple):
+    """One step's linear predictor u = Keff^-1 (M p + C q) (band.step_solve); Keff = U D U^T with U
+    unit lower triangular, its band of half-width bw <= W kept in rows of W values, oldest first."""
+
+    forward: np.ndarray  # (n + W, W) forward[i, W - d] = U[i, i - d] (d = 1..W, 0 beyond the band and past row n)
+    inv_d2: np.ndarray  # (n,) 1 / D
+    free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones (right-hand side zeroed)
+    fixed: np.ndarray  # (n_fixed,) int, the constrained DOFs
+    pair_mc: np.ndarray  # (ceil(n / 2), band.ROW_ENTRIES, 2, 2) [M, C] of rows [2k, 2k + 1] at pair_cols[k]
+    pair_cols: np.ndarray  # (ceil(n / 2), band.ROW_ENTRIES) int, the joint columns of the two rows (0-padded)
+    extra_rows: np.ndarray  # (n_extra,) int, rows of the entries beyond a pair's band.ROW_ENTRIES columns (rare)
+    extra_cols: np.ndarray  # (n_extra,) int, their columns
+    extra_mc: np.ndarray  # (n_extra, 2) [M, C]
+
+
 class FactorisedCatenary(NamedTuple):
     """The catenary's time-stepping matrix Keff = K + a0 M + a1 C, factorised once, and what a step reads."""
 
-    lrow: np.ndarray  # (n, bw + 1) rows of the band Cholesky factor (band.factor_layouts)
-    lcol: np.ndarray  # (n, bw + 1) its columns
-    inv_diag: np.ndarray  # (n,) inverse of its diagonal
-    keff: np.ndarray  # (bw + 1, n) Keff in band storage, for the windowed factors
-    mc_indptr: np.ndarray  # CSR rows of M and C on their joint sparsity (band.csr_pair)
-    mc_indices: np.ndarray
-    m_values: np.ndarray
-    c_values: np.ndarray
-    free: np.ndarray  # (n,) 1 at free DOFs, 0 at constrained ones
+    step: StepOperator  # the factor and M, C (band.step_operator)
     q_static: np.ndarray  # (n,) m, static shape
     x_contact: np.ndarray  # (n_cn,) m, contact-wire node positions, wire after wire
     dof_contact: np.ndarray  # (n_cn,) w DOF of each contact-wire node

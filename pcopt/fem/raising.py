@@ -25,7 +25,7 @@ def raising_forces(cat, scheme, drop, pans, pan, slack_at_rest: np.ndarray,
     """(force of every contact pair, (n_rows, n_c) N; the step that ran away or -1) of the raising
     run. ``pan`` the PantographMatrices, ``lift`` (n_p,) or (n_p, n_s) m the base's rigid offset at
     the start (None: 0)."""
-    n_p, n_s, n_c, n = len(pans.x0), pan.M.shape[0], len(pans.pair_pantograph), len(cat.free)
+    n_p, n_s, n_c, n = len(pans.x0), pan.M.shape[0], len(pans.pair_pantograph), len(cat.q_static)
     n_steps = int(round(RAISING_S / scheme.dt))
     if pans.excited:  # the main run's base rows (it is always longer than RAISING_S)
         n_steps = min(n_steps, pans.base.shape[1] - 1)
