@@ -10,8 +10,12 @@ the zero-phase filter and the uplift of the last support are settled.
 """
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 import time
+from collections import OrderedDict
+from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +36,11 @@ NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally
 
 
 def _static(catenary: Catenary, scenario: Scenario):
+    """(mesh, static state) of ``catenary`` meshed as ``scenario`` says (reused: :data:`CATENARY_CACHE`)."""
+    return CATENARY_CACHE.get(("static", _mesh_key(catenary, scenario)), lambda: _solve_static(catenary, scenario))
+
+
+def _solve_static(catenary: Catenary, scenario: Scenario):
     if catenary.overlap is not None:
         from .fem.line import line_static
 
@@ -40,15 +49,108 @@ def _static(catenary: Catenary, scenario: Scenario):
     return mesh, equilibrium(catenary, mesh, dropper_lengths(catenary, mesh))
 
 
+# ---------------------------------------------------------------- catenary reuse (issue 14 §6)
+class CatenaryCache:
+    """In-process LRU of what a run computes from the catenary and the scenario's mesh (and time
+    step) alone: the static shape, the factorised Keff with the dropper responses, the quasi-static
+    contact. Designs that differ only in the pantograph or its uplift share them, and a target-mode
+    prediction and its run solve the static shape once. Keys are the content of the catenary (its
+    repr, exact for every float, and an irregularity profile's bytes) and of the mesh settings;
+    entries are never modified once made, and results get copies of the arrays they expose, so a
+    run gives bit-for-bit the same results with and without the cache. At most ``size`` entries
+    (0: off). One per process: loky and dask workers each keep their own."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self.hits = self.misses = 0
+        self._entries: OrderedDict = OrderedDict()
+
+    def get(self, key, make):
+        """The entry under ``key``, made by ``make()`` (and kept) when missing."""
+        if self.size <= 0:
+            return make()
+        if key in self._entries:
+            self.hits += 1
+            self._entries.move_to_end(key)
+            return self._entries[key]
+        self.misses += 1
+        value = make()
+        self._entries[key] = value
+        while len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+        return value
+
+    def clear(self) -> None:
+        self._entries.clear()
+        self.hits = self.misses = 0
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+def _cache_size() -> int:
+    text = os.environ.get("PCOPT_CATENARY_CACHE", "").strip()
+    if not text:
+        return CATENARY_CACHE_SIZE
+    if not text.isdigit():
+        raise InputError(field="PCOPT_CATENARY_CACHE", reason=f"must be a whole number of entries >= 0 (got {text!r})",
+                         source="environment")
+    return int(text)
+
+
+CATENARY_CACHE_SIZE = 12  # assumption: entries kept (3 per catenary: static, stepping, quasi-static; a few MB each)
+CATENARY_CACHE = CatenaryCache(_cache_size())  # PCOPT_CATENARY_CACHE=0 in the environment turns it off
+
+
+def _mesh_key(catenary: Catenary, scenario: Scenario) -> str:
+    """sha256 of the catenary's content and the scenario's mesh settings."""
+    digest = hashlib.sha256(repr((catenary, scenario.element_length, scenario.messenger_element_length)).encode())
+    irregularity = catenary.irregularity
+    if irregularity is not None and irregularity.profile_csv:
+        digest.update(Path(irregularity.profile_csv).read_bytes())
+    return digest.hexdigest()
+
+
+def _stepping(catenary: Catenary, scenario: Scenario, mesh, state: StaticState, a0: float, a1: float):
+    """(FactorisedCatenary, Droppers): the pantograph-independent part of a run at ``scenario.dt``."""
+
+    def make():
+        asm = state.assembly
+        keff = constrain(asm.K + a0 * asm.M + a1 * asm.C, asm.end_dofs)
+        L = band.cholesky(keff)
+        pad = influence_pad(L, mesh)
+        Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
+        lrow, lcol, inv_diag = band.factor_layouts(L)
+        free = np.ones(len(state.q))
+        free[asm.end_dofs] = 0.0
+        indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
+        wires = mesh.contact_wires
+        cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr,
+                                 mc_indices=indices, m_values=m_values, c_values=c_values, free=free,
+                                 q_static=state.q, x_contact=np.concatenate([x for x, _ in wires]),
+                                 dof_contact=np.concatenate([d for _, d in wires]).astype(np.int64),
+                                 wire_start=np.cumsum([0] + [len(x) for x, _ in wires]).astype(np.int64),
+                                 support_dofs=asm.support_dofs[:, 0].copy(), pad=int(pad))
+        drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
+                        stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
+                        response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
+        return cat, drop
+
+    return CATENARY_CACHE.get(("stepping", _mesh_key(catenary, scenario), scenario.dt), make)
+# ---------------------------------------------------------------- end of catenary reuse
+
+
 def _shape(catenary: Catenary, mesh, state: StaticState) -> StaticShape:
     asm = state.assembly
     dc, dm = asm.dropper_dofs[:, 0], asm.dropper_dofs[:, 1]
-    return StaticShape(x_contact=mesh.x_contact, z_contact=state.q[mesh.dof_contact],
-                       x_messenger=mesh.x_messenger, z_messenger=state.q[mesh.dof_messenger],
-                       dropper_x=mesh.dropper_x, dropper_lengths=state.dropper_lengths,
-                       dropper_tensions=state.dropper_tensions, contact_height_at_droppers=state.q[dc],
-                       support_x=mesh.support_x, steady_arm_force=state.steady_arm_force, dropper_top=state.q[dm],
-                       stitch_wires=tuple((x, state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)),
+    # copies: the mesh and state may be shared by later runs (CATENARY_CACHE)
+    return StaticShape(x_contact=mesh.x_contact.copy(), z_contact=state.q[mesh.dof_contact],
+                       x_messenger=mesh.x_messenger.copy(), z_messenger=state.q[mesh.dof_messenger],
+                       dropper_x=mesh.dropper_x.copy(), dropper_lengths=state.dropper_lengths.copy(),
+                       dropper_tensions=state.dropper_tensions.copy(), contact_height_at_droppers=state.q[dc],
+                       support_x=mesh.support_x.copy(), steady_arm_force=state.steady_arm_force.copy(),
+                       dropper_top=state.q[dm],
+                       stitch_wires=tuple((np.array(x), state.q[d]) for x, d in zip(mesh.stitch_x, mesh.stitch_dofs)),
                        **({} if catenary.overlap is None else _section_wires(mesh, state)))
 
 
@@ -101,11 +203,16 @@ def quasi_static_contact(catenary: Catenary, scenario: Scenario) -> QuasiStaticC
     :mod:`pcopt.fem.response`): what predicts the mean contact force before a simulation."""
     from .fem.response import mean_contact_response
 
-    mesh, state = _static(catenary, scenario)
-    height, elasticity = mean_contact_response(mesh, state, analysis_section(catenary, scenario))
-    return QuasiStaticContact(mean_height=height, mean_elasticity=elasticity,
-                              reference_height=float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]),
-                              wave_speed=catenary.wave_speed())
+    section = analysis_section(catenary, scenario)
+
+    def make():
+        mesh, state = _static(catenary, scenario)
+        height, elasticity = mean_contact_response(mesh, state, section)
+        return QuasiStaticContact(mean_height=height, mean_elasticity=elasticity,
+                                  reference_height=float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]),
+                                  wave_speed=catenary.wave_speed())
+
+    return CATENARY_CACHE.get(("contact", _mesh_key(catenary, scenario), section), make)
 
 
 def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> SimulationResult:
@@ -140,9 +247,7 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     a0 = 1.0 / (NEWMARK_BETA * dt * dt)
     a1 = NEWMARK_GAMMA / (NEWMARK_BETA * dt)
     a2 = 1.0 / (NEWMARK_BETA * dt)
-    keff = constrain(asm.K + a0 * asm.M + a1 * asm.C, asm.end_dofs)
-    L = band.cholesky(keff)
-    pad = influence_pad(L, mesh)
+    cat, drop = _stepping(catenary, scenario, mesh, state, a0, a1)
     x0 = x_start + scenario.pantograph_spacing * np.arange(scenario.n_pantographs)[::-1]
     pan = pantograph_matrices(pantograph, v, a0, a1)
     # head reference: static contact-wire height at a support, pressed in by the static uplift (shared by the
@@ -155,7 +260,6 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     base = _base_motion(scenario, pantograph, x0, n_steps)
     init = initial_state(asm, state, mesh, pan, x0, z_ref, scenario.contact_stiffness, catenary.tension_only_droppers,
                          contact_wires=wires, base_offset=None if base is None else base[:, 0, 1])
-    Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
     n_p, n_d, n_sup = scenario.n_pantographs, len(mesh.dropper_x), len(mesh.support_x)
     n_w = len(wires)
     force = np.zeros((n_steps + 1, n_p * n_w))  # per contact pair, pantograph-major (heads.every_wire_pairs)
@@ -164,25 +268,10 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
     dropper = np.zeros((n_steps + 1, n_d))
     dropper[0] = asm.dropper_stiffness * np.maximum(0.0, state.dropper_elongation + init.dropper_delta)
     uplift = np.zeros((n_steps + 1, n_sup))
-    sup_dofs = asm.support_dofs[:, 0]
-    uplift[0] = init.u[sup_dofs]
+    uplift[0] = init.u[cat.support_dofs]
     u, y = init.u.copy(), init.y.copy()
     vel, acc = np.zeros_like(u), np.zeros_like(u)
     yv, ya = np.zeros_like(y), np.zeros_like(y)
-    lrow, lcol, inv_diag = band.factor_layouts(L)
-    free = np.ones(len(u))
-    free[asm.end_dofs] = 0.0
-    indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
-    cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr, mc_indices=indices,
-                             m_values=m_values, c_values=c_values, free=free, q_static=state.q,
-                             x_contact=np.concatenate([x for x, _ in wires]),
-                             dof_contact=np.concatenate([d for _, d in wires]).astype(np.int64),
-                             wire_start=np.cumsum([0] + [len(x) for x, _ in wires]).astype(np.int64),
-                             support_dofs=sup_dofs.copy(),
-                             pad=int(pad))
-    drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
-                    stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
-                    response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
     pans = pan.bundle(x0=x0, speed=v, z_ref=z_ref, k_contact=scenario.contact_stiffness, rate_per_travel=a1,
                       n_wires=n_w, base=base)
     n_s = len(pantograph.stages)
@@ -215,8 +304,8 @@ def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> 
                                             catenary, xs[:, p], raw, filtered, per_wire, v * dt)))
     in_section = (mesh.support_x >= section[0] - 1e-9) & (mesh.support_x <= section[1] + 1e-9)
     max_uplift = float(np.max(uplift[:, in_section]))
-    return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x,
-                            support_uplift=uplift, dropper_x=mesh.dropper_x, dropper_force=dropper,
+    return SimulationResult(speed=v, pantographs=tuple(results), time=t, support_x=mesh.support_x.copy(),
+                            support_uplift=uplift, dropper_x=mesh.dropper_x.copy(), dropper_force=dropper,
                             analysis_section=section, max_uplift=max_uplift, static=_shape(catenary, mesh, state),
                             wave=metrics.wave_indicators(catenary, v), wall_s=time.perf_counter() - start)
 

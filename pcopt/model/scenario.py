@@ -2,10 +2,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 from ..errors import require
 from ..excitation import Excitation
+
+if TYPE_CHECKING:
+    from .catenary import Catenary
 
 KMH = 1.0 / 3.6  # m/s per km/h
 
@@ -71,3 +75,36 @@ class Scenario:
             return 1, n_spans
         mid = n_spans // 2
         return (mid, mid + 1) if n_spans % 2 == 0 else (mid + 1, mid + 1)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LineLayout:
+    """How much line a run models around its analysis section, in spans of a line of repeated
+    spans: ``run_in_spans`` from the start (the trailing pantograph starts at the first support)
+    to the analysis section, ``analysis_spans`` analysed, ``spans_after`` beyond it (the run ends
+    ``pcopt.simulator.END_MARGIN_S`` past the section). :meth:`apply` builds that line."""
+
+    run_in_spans: int
+    spans_after: int
+    analysis_spans: int = 2
+
+    def __post_init__(self) -> None:
+        for name in ("run_in_spans", "spans_after", "analysis_spans"):
+            value = getattr(self, name)
+            require(isinstance(value, int) and not isinstance(value, bool) and value >= 1, field=name,
+                    reason=f"must be a whole number >= 1 (got {value!r})")
+
+    @property
+    def n_spans(self) -> int:
+        return self.run_in_spans + self.analysis_spans + self.spans_after
+
+    def apply(self, catenary: Catenary, scenario: Scenario) -> tuple[Catenary, Scenario]:
+        """``catenary`` with ``n_spans`` of its repeated span and ``scenario`` analysing the spans
+        after the run-in. Lines listed span by span, with heights per support, an overlap or an
+        irregularity profile (all laid out along a given line) are refused."""
+        for name in ("spans", "support_heights", "messenger_heights", "overlap", "irregularity"):
+            require(getattr(catenary, name) is None, field=f"catenary.{name}",
+                    reason="a line layout needs a line of repeated spans (no per-span or along-the-line data)")
+        first = self.run_in_spans + 1
+        return (replace(catenary, n_spans=self.n_spans),
+                replace(scenario, analysis_spans=(first, first + self.analysis_spans - 1)))
