@@ -159,8 +159,8 @@ def _section_wires(mesh, state: StaticState) -> dict:
     section after section, each section's in increasing x)."""
     xm, dm = mesh.x_messenger, mesh.dof_messenger
     cuts = np.flatnonzero(np.diff(xm) < 0.0) + 1
-    return {"section_contact_wires": tuple((x, state.q[d]) for x, d in mesh.contact_wires),
-            "section_messengers": tuple((x, state.q[d]) for x, d in zip(np.split(xm, cuts), np.split(dm, cuts)))}
+    return {"section_contact_wires": tuple((x.copy(), state.q[d]) for x, d in mesh.contact_wires),
+            "section_messengers": tuple((x.copy(), state.q[d]) for x, d in zip(np.split(xm, cuts), np.split(dm, cuts)))}
 
 
 def static_shape(catenary: Catenary, scenario: Scenario | None = None) -> StaticShape:

@@ -99,3 +99,15 @@ def test_a_bad_cache_size_in_the_environment_is_one_clear_line(monkeypatch):
         simulator._cache_size()
     monkeypatch.setenv("PCOPT_CATENARY_CACHE", "0")
     assert simulator._cache_size() == 0
+
+
+def test_an_overlap_lines_section_wires_are_copies_too():
+    overlap = builtin_catenary("overlap-4span")
+    first = static_shape(overlap)
+    kept = [x.copy() for x, _ in first.section_contact_wires + first.section_messengers]
+    for x, _ in first.section_contact_wires + first.section_messengers:
+        x[:] = np.nan
+    again = static_shape(overlap)
+    assert CATENARY_CACHE.hits == 1
+    for x, expected in zip([x for x, _ in again.section_contact_wires + again.section_messengers], kept):
+        assert np.array_equal(x, expected)
