@@ -14,6 +14,14 @@ each quantity over all cases (and where), the largest change of catenary_pantogr
 constraint measures (mm), and the
 median CPU time per run (``time.process_time``, robust on shared cores) with its ratio to
 today's layout measured in the same run.
+
+Measured on the 24 default cases (seed 0): no layout shorter than today's keeps sigma within
+1 %; the nearest, 3x4 (9 spans, 0.81x the CPU time) and 4x3 (9 spans, 0.91x), move it by up to
+4.2 % (EN 50318, 250 km/h) and 6.6 % (a random design, 160 km/h); 4x2 by 9.5 %. F_m stays within
+0.6 % from two run-in spans on, the static constraints do not move. The light damping carries the
+start transient and the far end's reflection into the analysis section, so the problems keep
+10 spans (tests/test_line_layout.py). Longer lines move sigma as well (5x5: 3.1 %, 6x4: 5.0 %,
+EN 50318): the layout is an assumption that holds results to a few percent, not to 1 %.
 """
 from __future__ import annotations
 
