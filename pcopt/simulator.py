@@ -112,31 +112,35 @@ def _mesh_key(catenary: Catenary, scenario: Scenario) -> str:
 
 
 def _stepping(catenary: Catenary, scenario: Scenario, mesh, state: StaticState, a0: float, a1: float):
-    """(FactorisedCatenary, Droppers): the pantograph-independent part of a run at ``scenario.dt``."""
+    """(FactorisedCatenary, Droppers): the pantograph-independent part of a run at ``scenario.dt``
+    (the contact wires' node arrays read from the mesh at every run, the rest reused)."""
+    cat, drop = CATENARY_CACHE.get(("stepping", _mesh_key(catenary, scenario), scenario.dt),
+                                   lambda: _make_stepping(catenary, mesh, state, a0, a1))
+    wires = mesh.contact_wires
+    return cat._replace(x_contact=np.concatenate([x for x, _ in wires]),
+                        dof_contact=np.concatenate([d for _, d in wires]).astype(np.int64),
+                        wire_start=np.cumsum([0] + [len(x) for x, _ in wires]).astype(np.int64)), drop
 
-    def make():
-        asm = state.assembly
-        keff = constrain(asm.K + a0 * asm.M + a1 * asm.C, asm.end_dofs)
-        L = band.cholesky(keff)
-        pad = influence_pad(L, mesh)
-        Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
-        lrow, lcol, inv_diag = band.factor_layouts(L)
-        free = np.ones(len(state.q))
-        free[asm.end_dofs] = 0.0
-        indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
-        wires = mesh.contact_wires
-        cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr,
-                                 mc_indices=indices, m_values=m_values, c_values=c_values, free=free,
-                                 q_static=state.q, x_contact=np.concatenate([x for x, _ in wires]),
-                                 dof_contact=np.concatenate([d for _, d in wires]).astype(np.int64),
-                                 wire_start=np.cumsum([0] + [len(x) for x, _ in wires]).astype(np.int64),
-                                 support_dofs=asm.support_dofs[:, 0].copy(), pad=int(pad))
-        drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
-                        stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
-                        response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
-        return cat, drop
 
-    return CATENARY_CACHE.get(("stepping", _mesh_key(catenary, scenario), scenario.dt), make)
+def _make_stepping(catenary: Catenary, mesh, state: StaticState, a0: float, a1: float):
+    asm = state.assembly
+    keff = constrain(asm.K + a0 * asm.M + a1 * asm.C, asm.end_dofs)
+    L = band.cholesky(keff)
+    pad = influence_pad(L, mesh)
+    Zd, Zd_lo = _dropper_windows(keff, asm.dropper_dofs, pad)
+    lrow, lcol, inv_diag = band.factor_layouts(L)
+    free = np.ones(len(state.q))
+    free[asm.end_dofs] = 0.0
+    indptr, indices, m_values, c_values = band.csr_pair(asm.M, asm.C)
+    none = np.zeros(0, dtype=np.int64)  # the contact wires' arrays: filled in by _stepping
+    cat = FactorisedCatenary(lrow=lrow, lcol=lcol, inv_diag=inv_diag, keff=keff, mc_indptr=indptr,
+                             mc_indices=indices, m_values=m_values, c_values=c_values, free=free, q_static=state.q,
+                             x_contact=none.astype(float), dof_contact=none, wire_start=none,
+                             support_dofs=asm.support_dofs[:, 0].copy(), pad=int(pad))
+    drop = Droppers(contact_dof=asm.dropper_dofs[:, 0].copy(), messenger_dof=asm.dropper_dofs[:, 1].copy(),
+                    stiffness=asm.dropper_stiffness, elongation=state.dropper_elongation, response=Zd,
+                    response_lo=Zd_lo, tension_only=bool(catenary.tension_only_droppers))
+    return cat, drop
 # ---------------------------------------------------------------- end of catenary reuse
 
 
