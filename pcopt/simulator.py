@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import threading
 import time
 from collections import OrderedDict
 from pathlib import Path
@@ -64,25 +65,30 @@ class CatenaryCache:
         self.size = size
         self.hits = self.misses = 0
         self._entries: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()  # dask workers may run tasks in threads
 
     def get(self, key, make):
         """The entry under ``key``, made by ``make()`` (and kept) when missing."""
         if self.size <= 0:
             return make()
-        if key in self._entries:
-            self.hits += 1
-            self._entries.move_to_end(key)
-            return self._entries[key]
-        self.misses += 1
-        value = make()
-        self._entries[key] = value
-        while len(self._entries) > self.size:
-            self._entries.popitem(last=False)
+        with self._lock:
+            value = self._entries.get(key)
+            if value is not None:
+                self.hits += 1
+                self._entries.move_to_end(key)
+                return value
+            self.misses += 1
+        value = make()  # outside the lock: two threads may both make it, with the same result
+        with self._lock:
+            self._entries[key] = value
+            while len(self._entries) > max(self.size, 0):
+                self._entries.popitem(last=False)
         return value
 
     def clear(self) -> None:
-        self._entries.clear()
-        self.hits = self.misses = 0
+        with self._lock:
+            self._entries.clear()
+            self.hits = self.misses = 0
 
     def __len__(self) -> int:
         return len(self._entries)
