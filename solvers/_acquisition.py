@@ -4,6 +4,8 @@ The acquisition is log[EI(u) x prod_j P(g_j(u) <= 0)] for minimisation, EI from 
 objective GP and each probability from one constraint GP; with no feasible design yet it is
 the probability of feasibility alone. Logs keep the landscape informative where EI
 underflows (z << 0 uses the asymptotic form of log h(z), h(z) = z Phi(z) + phi(z)).
+L-BFGS-B follows the analytic gradient (the models' ``predict_gradient``): one point per
+step instead of n_var + 1 for a finite difference.
 """
 from __future__ import annotations
 
@@ -48,13 +50,33 @@ class ConstrainedEI:
             value += np.log(std) + log_h((self.best - self.xi - mean) / std)
         return value
 
+    def value_and_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The acquisition (m,) and its gradient (m, n_var) at ``u`` (m, n_var).
 
-def _value_and_gradient(acquisition, u: np.ndarray, step: float = 1e-6) -> tuple[float, np.ndarray]:
-    """-acquisition and its forward-difference gradient, all points in one GP call."""
-    direction = np.where(u + step <= 1.0, step, -step)
-    points = np.vstack([u, u + np.diag(direction)])
-    values = -acquisition(points)
-    return float(values[0]), (values[1:] - values[0]) / direction
+        d log Phi(z) / dz = phi(z) / Phi(z); d log h(z) / dz = Phi(z) / h(z)."""
+        u = np.atleast_2d(u)
+        value, gradient = np.zeros(len(u)), np.zeros(u.shape)
+        for model in self.constraints:
+            mean, std, d_mean, d_std = model.predict_gradient(u)
+            z = -mean / std
+            log_cdf = log_ndtr(z)
+            value += log_cdf
+            d_z = (-d_mean + z[:, None] * -d_std) / std[:, None]  # z = -mean / std
+            gradient += np.exp(-0.5 * z * z - _LOG_SQRT_2PI - log_cdf)[:, None] * d_z
+        if self.best is not None:
+            mean, std, d_mean, d_std = self.objective.predict_gradient(u)
+            z = (self.best - self.xi - mean) / std
+            log_hz = log_h(z)
+            value += np.log(std) + log_hz
+            d_z = (-d_mean - z[:, None] * d_std) / std[:, None]
+            gradient += d_std / std[:, None] + np.exp(log_ndtr(z) - log_hz)[:, None] * d_z
+        return value, gradient
+
+
+def _negated(acquisition, u: np.ndarray) -> tuple[float, np.ndarray]:
+    """-acquisition and its analytic gradient at one point."""
+    value, gradient = acquisition.value_and_gradient(u[None])
+    return -float(value[0]), -gradient[0]
 
 
 def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.ndarray,
@@ -72,12 +94,17 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     found = [(float(values[i]), candidates[i]) for i in order]
     bounds = [(0.0, 1.0)] * n_var
     for start in starts:
-        result = minimize(lambda u: _value_and_gradient(acquisition, u), start, jac=True, method="L-BFGS-B",
+        result = minimize(lambda u: _negated(acquisition, u), start, jac=True, method="L-BFGS-B",
                           bounds=bounds, options={"maxiter": max_iter})
         if np.isfinite(result.fun):
             found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
     found.sort(key=lambda t: -t[0])
     return found
+
+
+def _mean_and_gradient(model, u: np.ndarray) -> tuple[float, np.ndarray]:
+    mean, d_mean = model.predict_mean_gradient(u[None])
+    return float(mean[0]), d_mean[0]
 
 
 def predicted_ends(models: Sequence, u_data: np.ndarray, rng: np.random.Generator, n_candidates: int) -> np.ndarray:
@@ -87,9 +114,9 @@ def predicted_ends(models: Sequence, u_data: np.ndarray, rng: np.random.Generato
     bounds = [(0.0, 1.0)] * u_data.shape[1]
     ends = []
     for model in models:
-        start = probe[np.argmin(model.predict(probe)[0])]
-        result = minimize(lambda u: _value_and_gradient(lambda p: -model.predict(p)[0], u), start, jac=True,
+        start = probe[np.argmin(model.predict_mean(probe))]
+        result = minimize(lambda u: _mean_and_gradient(model, u), start, jac=True,
                           method="L-BFGS-B", bounds=bounds, options={"maxiter": 60})
         best = np.clip(result.x, 0.0, 1.0)[None]
-        ends.append([float(m.predict(best)[0][0]) for m in models])
+        ends.append([float(m.predict_mean(best)[0]) for m in models])
     return np.array(ends)

@@ -3,12 +3,15 @@
 Inputs are in the unit cube; outputs are standardised here (mean 0, standard deviation 1)
 before the regressor sees them. Kernel: constant x Matérn-5/2 with one length scale per
 input (ARD) + white noise. The hyperparameters maximise the log marginal likelihood by
-L-BFGS-B from the same default start (a start carried over from an earlier fit can stay
-trapped, e.g. in an input wrongly judged irrelevant), so a fit is a function of the data
-alone; between refits the BO driver keeps them fixed (``theta``) and only conditions on the
-new data. :meth:`FittedGP.predict` evaluates the fitted posterior
-directly from the regressor's factors (the same formulas as ``predict(return_std=True)``,
-without its per-call input checks, which dominate the cost of the acquisition search).
+L-BFGS-B from the default start, or from ``start``, the hyperparameters of an earlier fit
+(a warm start needs a fraction of the likelihood evaluations; its length scales are first
+pulled down to at most ``WARM_LENGTH_MAX``, so an input an earlier fit judged irrelevant is
+judged again); between refits the BO driver keeps them fixed (``theta``) and only conditions
+on the new data. :meth:`FittedGP.predict` evaluates the fitted posterior directly from the
+regressor's factors (the same formulas as ``predict(return_std=True)``, without its per-call
+input checks, which dominate the cost of the acquisition search);
+:meth:`FittedGP.predict_gradient` adds the analytic gradients of mean and standard deviation
+in u, and :meth:`FittedGP.predict_mean` computes the mean alone (no triangular solve).
 """
 from __future__ import annotations
 
@@ -17,9 +20,9 @@ import warnings
 from dataclasses import dataclass
 from typing import Sequence
 import numpy as np
-from scipy.linalg import solve_triangular
+from scipy.linalg import cho_solve, cholesky, solve_triangular
 from scipy.optimize import minimize
-from scipy.spatial.distance import cdist
+from scipy.spatial.distance import cdist, pdist, squareform
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Kernel, Matern, WhiteKernel
@@ -28,6 +31,7 @@ LENGTH_SCALE_BOUNDS = (1e-2, 1e2)  # unit-cube lengths
 NOISE_BOUNDS = (1e-8, 1e-1)  # variance, in standardised output units
 AMPLITUDE_BOUNDS = (1e-3, 1e3)
 JITTER = 1e-8  # added to the kernel diagonal
+WARM_LENGTH_MAX = 1.0  # unit-cube length: a warm start's length scales begin at most here (*assumption*)
 
 
 def kernel(n_var: int) -> Kernel:
@@ -36,10 +40,43 @@ def kernel(n_var: int) -> Kernel:
             + WhiteKernel(1e-4, NOISE_BOUNDS))
 
 
-def _lbfgs(max_iter: int):
+def negative_log_likelihood(theta: np.ndarray, u: np.ndarray, z: np.ndarray) -> tuple[float, np.ndarray]:
+    """-log marginal likelihood of ``z`` at ``u`` under :func:`kernel` with log hyperparameters
+    ``theta`` (amplitude, length scales, noise; ``JITTER`` on the diagonal) and its gradient:
+    the value and gradient of the regressor's own objective (tests/test_bayesopt_parts.py
+    compares them), computed without its (n, n, n_theta) gradient tensor.
+
+    With inner = alpha alpha^T - K^-1, d lml / d theta_p = tr(inner dK/d theta_p) / 2 and, for a
+    length scale, dK/d log l_k = W0_ij (x_ik - x_jk)^2 / l_k^2 with W0 = (5 a / 3) (1 + r) e^-r:
+    sum_ij W_ij (x_ik - x_jk)^2 = 2 (W 1) . x_k^2 - 2 x_k . W x_k for symmetric W = inner * W0."""
+    amplitude, length, noise = math.exp(theta[0]), np.exp(theta[1:-1]), math.exp(theta[-1])
+    n = len(u)
+    r = math.sqrt(5.0) * squareform(pdist(u / length))
+    e = np.exp(-r)
+    k_matern = amplitude * (1.0 + r + r * r / 3.0) * e
+    K = k_matern.copy()
+    K[np.diag_indices(n)] += noise + JITTER
+    try:
+        L = cholesky(K, lower=True, check_finite=False)
+    except np.linalg.LinAlgError:
+        return math.inf, np.zeros_like(theta)
+    alpha = cho_solve((L, True), z, check_finite=False)
+    lml = -0.5 * float(z @ alpha) - float(np.log(np.diag(L)).sum()) - 0.5 * n * math.log(2.0 * math.pi)
+    inner = np.outer(alpha, alpha) - cho_solve((L, True), np.eye(n), check_finite=False)
+    weighted = inner * ((5.0 * amplitude / 3.0) * (1.0 + r) * e)
+    x = u - u.mean(axis=0)  # translation invariant; smaller sums
+    lengths = ((weighted.sum(axis=1) @ (x * x)) - np.einsum("id,id->d", x, weighted @ x)) / (length * length)
+    gradient = np.concatenate([[0.5 * float(np.sum(inner * k_matern))], lengths,
+                               [0.5 * noise * float(np.trace(inner))]])
+    return -lml, -gradient
+
+
+def _lbfgs(max_iter: int, u: np.ndarray, z: np.ndarray):
+    """The regressor's optimiser: L-BFGS-B on :func:`negative_log_likelihood` (the same
+    function as the regressor's objective, which it is handed and need not call)."""
     def optimise(objective, theta0, bounds):
-        result = minimize(objective, theta0, jac=True, method="L-BFGS-B", bounds=bounds,
-                          options={"maxiter": max_iter})
+        result = minimize(negative_log_likelihood, theta0, args=(u, z), jac=True, method="L-BFGS-B",
+                          bounds=bounds, options={"maxiter": max_iter})
         return result.x, result.fun
 
     return optimise
@@ -58,16 +95,62 @@ class FittedGP:
         """The fitted log hyperparameters."""
         return self.gp.kernel_.theta.tolist()
 
+    def _factors(self) -> tuple[float, np.ndarray, float]:
+        k = self.gp.kernel_
+        return k.k1.k1.constant_value, k.k1.k2.length_scale, k.k2.noise_level
+
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation (output units) at ``u`` (m, n_var)."""
-        k = self.gp.kernel_
-        amplitude, length, noise = k.k1.k1.constant_value, k.k1.k2.length_scale, k.k2.noise_level
+        amplitude, length, noise = self._factors()
         r = math.sqrt(5.0) * cdist(np.atleast_2d(u) / length, self.gp.X_train_ / length)
         k_trans = amplitude * (1.0 + r + r * r / 3.0) * np.exp(-r)
         mean = k_trans @ self.gp.alpha_
         v = solve_triangular(self.gp.L_, k_trans.T, lower=True, check_finite=False)
         var = np.maximum(amplitude + noise - np.einsum("ij,ij->j", v, v), 1e-24)
         return self.y_mean + self.y_std * mean, self.y_std * np.sqrt(var)
+
+    def predict_mean(self, u: np.ndarray) -> np.ndarray:
+        """The mean alone (output units) at ``u`` (m, n_var)."""
+        amplitude, length, _ = self._factors()
+        r = math.sqrt(5.0) * cdist(np.atleast_2d(u) / length, self.gp.X_train_ / length)
+        return self.y_mean + self.y_std * ((amplitude * (1.0 + r + r * r / 3.0) * np.exp(-r)) @ self.gp.alpha_)
+
+    def predict_mean_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The mean (m,) and its gradient in u (m, n_var) at ``u`` (m, n_var), no solves."""
+        amplitude, length, _ = self._factors()
+        u = np.atleast_2d(u)
+        X = self.gp.X_train_
+        r = math.sqrt(5.0) * cdist(u / length, X / length)
+        e = np.exp(-r)
+        mean = (amplitude * (1.0 + r + r * r / 3.0) * e) @ self.gp.alpha_
+        c = (-5.0 * amplitude / 3.0) * (1.0 + r) * e
+        d_mean = np.einsum("mn,mnd->md", c * self.gp.alpha_[None, :], (u[:, None, :] - X[None, :, :]) / (length * length))
+        return self.y_mean + self.y_std * mean, self.y_std * d_mean
+
+    def predict_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Mean, standard deviation (m,) and their gradients in u (m, n_var) at ``u`` (m, n_var).
+
+        Matérn-5/2, r = sqrt(5) |(u - x) / l|: k = a (1 + r + r^2/3) e^-r and
+        dk/du = -(5 a / 3) (1 + r) e^-r (u - x) / l^2; d mean = dk^T alpha,
+        d var = -2 dk^T K^-1 k (K^-1 k from two triangular solves, no n x n_var solve)."""
+        amplitude, length, noise = self._factors()
+        u = np.atleast_2d(u)
+        X, L = self.gp.X_train_, self.gp.L_
+        r = math.sqrt(5.0) * cdist(u / length, X / length)  # (m, n)
+        e = np.exp(-r)
+        k_trans = amplitude * (1.0 + r + r * r / 3.0) * e
+        mean = k_trans @ self.gp.alpha_
+        v = solve_triangular(L, k_trans.T, lower=True, check_finite=False)  # (n, m)
+        var = amplitude + noise - np.einsum("ij,ij->j", v, v)
+        w = solve_triangular(L, v, lower=True, trans="T", check_finite=False).T  # (m, n): K^-1 k
+        c = (-5.0 * amplitude / 3.0) * (1.0 + r) * e  # dk/du = c (u - x) / l^2
+        diff = (u[:, None, :] - X[None, :, :]) / (length * length)  # (m, n, n_var)
+        d_mean = np.einsum("mn,mnd->md", c * self.gp.alpha_[None, :], diff)
+        d_var = -2.0 * np.einsum("mn,mnd->md", c * w, diff)
+        clamped = var <= 1e-24
+        std = np.sqrt(np.maximum(var, 1e-24))
+        d_std = np.where(clamped[:, None], 0.0, d_var / (2.0 * std[:, None]))
+        return (self.y_mean + self.y_std * mean, self.y_std * std, self.y_std * d_mean, self.y_std * d_std)
 
 
 def _standardise(y: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -76,15 +159,23 @@ def _standardise(y: np.ndarray) -> tuple[np.ndarray, float, float]:
     return (y - mean) / std, mean, std
 
 
-def fit(u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta: Sequence[float] | None = None) -> FittedGP:
-    """A GP of ``y`` at unit-cube inputs ``u``: hyperparameters fitted, or fixed at ``theta``
-    (log hyperparameters of an earlier fit; the outputs are standardised afresh either way)."""
+def fit(u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta: Sequence[float] | None = None,
+        start: Sequence[float] | None = None) -> FittedGP:
+    """A GP of ``y`` at unit-cube inputs ``u``: hyperparameters fixed at ``theta`` (log
+    hyperparameters of an earlier fit), else fitted from the default start or from ``start``
+    (an earlier fit's log hyperparameters, length scales capped at ``WARM_LENGTH_MAX``).
+    The outputs are standardised afresh either way."""
     z, mean, std = _standardise(np.asarray(y, dtype=float))
+    base = kernel(u.shape[1])
     if theta is None:
-        gp = GaussianProcessRegressor(kernel(u.shape[1]), alpha=JITTER, normalize_y=False,
-                                      optimizer=_lbfgs(max_iter), n_restarts_optimizer=0)
+        if start is not None:
+            begin = np.asarray(start, dtype=float).copy()
+            begin[1:-1] = np.minimum(begin[1:-1], math.log(WARM_LENGTH_MAX))  # (log amplitude, log lengths, log noise)
+            base = base.clone_with_theta(begin)
+        gp = GaussianProcessRegressor(base, alpha=JITTER, normalize_y=False,
+                                      optimizer=_lbfgs(max_iter, u, z), n_restarts_optimizer=0)
     else:
-        gp = GaussianProcessRegressor(kernel(u.shape[1]).clone_with_theta(np.asarray(theta, dtype=float)),
+        gp = GaussianProcessRegressor(base.clone_with_theta(np.asarray(theta, dtype=float)),
                                       alpha=JITTER, normalize_y=False, optimizer=None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)

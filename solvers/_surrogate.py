@@ -23,9 +23,9 @@ class GPModel:
     y: np.ndarray
 
     @classmethod
-    def fit(cls, u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta=None) -> "GPModel":
-        """Hyperparameters fitted, or fixed at ``theta``."""
-        return cls(gp=_gp.fit(u, y, max_iter=max_iter, theta=theta), u=u, y=y)
+    def fit(cls, u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta=None, start=None) -> "GPModel":
+        """Hyperparameters fixed at ``theta``, else fitted (from ``start`` if given)."""
+        return cls(gp=_gp.fit(u, y, max_iter=max_iter, theta=theta, start=start), u=u, y=y)
 
     @property
     def theta(self) -> list[float]:
@@ -33,6 +33,16 @@ class GPModel:
 
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self.gp.predict(u)
+
+    def predict_mean(self, u: np.ndarray) -> np.ndarray:
+        return self.gp.predict_mean(u)
+
+    def predict_mean_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.gp.predict_mean_gradient(u)
+
+    def predict_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Mean, std (m,) and their gradients (m, n_var)."""
+        return self.gp.predict_gradient(u)
 
     def believe(self, u: np.ndarray) -> tuple["GPModel", float]:
         value = float(self.predict(u[None])[0][0])
@@ -60,6 +70,29 @@ class ChebyshevModel:
         std = np.stack([s for _, s in moments], axis=1)
         values = self.scalarise(mean[:, None, :] + std[:, None, :] * self.samples[None, :, :])  # (n, n_samples)
         return values.mean(axis=1), np.maximum(values.std(axis=1), 1e-12)
+
+    def predict_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Mean, std (m,) and their gradients (m, n_var): the sample moments differentiated
+        through each sample's active term of the max (almost everywhere unique)."""
+        moments = [m.predict_gradient(u) for m in self.models]
+        mean = np.stack([p[0] for p in moments], axis=1)  # (n, m)
+        std = np.stack([p[1] for p in moments], axis=1)
+        d_mean = np.stack([p[2] for p in moments], axis=1)  # (n, m, d)
+        d_std = np.stack([p[3] for p in moments], axis=1)
+        F = mean[:, None, :] + std[:, None, :] * self.samples[None, :, :]  # (n, s, m)
+        normed = (F - self.ideal) / self.scale
+        values = np.max(self.weights * normed, axis=-1) + self.rho * normed @ self.weights  # (n, s)
+        active = np.argmax(self.weights * normed, axis=-1)  # (n, s)
+        slope = self.rho * self.weights / self.scale + np.where(
+            np.arange(len(self.weights)) == active[..., None], self.weights / self.scale, 0.0)  # (n, s, m)
+        # d value_s = sum_i slope_si (d mean_i + sample_si d std_i)
+        d_values = (np.einsum("nsm,nmd->nsd", slope, d_mean)
+                    + np.einsum("nsm,nmd->nsd", slope * self.samples[None, :, :], d_std))
+        v_mean, v_std = values.mean(axis=1), values.std(axis=1)
+        d_v_mean = d_values.mean(axis=1)
+        d_v_std = np.einsum("ns,nsd->nd", values - v_mean[:, None], d_values) / (len(self.samples) * np.maximum(v_std, 1e-12))[:, None]
+        d_v_std = np.where((v_std > 1e-12)[:, None], d_v_std, 0.0)
+        return v_mean, np.maximum(v_std, 1e-12), d_v_mean, d_v_std
 
     def believe(self, u: np.ndarray) -> tuple["ChebyshevModel", float]:
         believed = [m.believe(u) for m in self.models]

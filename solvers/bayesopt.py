@@ -56,6 +56,8 @@ class BayesOptDriver(Driver):
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
         Option(name="refit_growth", type=float, default=0.1, low=0.0, high=100.0,
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
+        Option(name="refit_start", type=str, default="previous",
+               doc='a refit starts from "previous" (the last fit of that model, length scales capped) or "default"'),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
         Option(name="include_reference", type=bool, default=False,
                doc="the problem's reference (benchmark) design is the first of the initial design"),
@@ -66,7 +68,8 @@ class BayesOptDriver(Driver):
     # -- set-up -------------------------------------------------------------------------
     def _setup(self) -> None:
         s, p = self.settings, self.problem
-        for name, allowed in (("weight_rule", ("gaps", "uniform")), ("parego_model", ("objectives", "scalar"))):
+        for name, allowed in (("weight_rule", ("gaps", "uniform")), ("parego_model", ("objectives", "scalar")),
+                              ("refit_start", ("previous", "default"))):
             if s[name] not in allowed:
                 raise InputError(field=f"driver.{name}", reason=f"must be one of {list(allowed)} (got {s[name]!r})")
         self.cube = UnitCube(p)
@@ -142,8 +145,10 @@ class BayesOptDriver(Driver):
         refit = len(self.U) >= (1.0 + s["refit_growth"]) * self.fitted_at or not self.theta
 
         def fit(name, u, y):
-            model = _surrogate.GPModel.fit(u, y, max_iter=s["gp_max_iter"],
-                                           theta=None if refit or name not in self.theta else self.theta[name])
+            earlier = self.theta.get(name)
+            warm = earlier if refit and s["refit_start"] == "previous" else None
+            model = _surrogate.GPModel.fit(u, y, max_iter=s["gp_max_iter"], start=warm,
+                                           theta=None if refit or earlier is None else earlier)
             self.theta[name] = model.theta
             return model
 

@@ -57,3 +57,52 @@ def test_normalisation_spans_the_front_not_the_dominated_designs():
     assert np.allclose(scale, [1.0, 1.0]) and np.allclose(ideal, [-_parego.IDEAL_MARGIN] * 2)
     ideal, scale = _parego.normalisation(F, np.ones(3, bool), ends=np.array([[-1.0, 3.0], [2.0, -1.0]]))
     assert np.allclose(ideal, [-1.0 - 0.05 * 3.0, -1.0 - 0.05 * 4.0])  # predicted ends extend the front
+
+
+def test_fast_likelihood_is_the_regressors_objective():
+    """The optimiser's -log marginal likelihood and gradient equal scikit-learn's own."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    rng = np.random.default_rng(3)
+    u = rng.uniform(size=(25, 4))
+    z = np.sin(3 * u[:, 0]) + u[:, 1] ** 2
+    z = (z - z.mean()) / z.std()
+    gp = GaussianProcessRegressor(_gp.kernel(4), alpha=_gp.JITTER, optimizer=None).fit(u, z)
+    for theta in (_gp.kernel(4).theta, np.r_[1.0, rng.uniform(-3.0, 3.0, 4), -6.0]):
+        lml, gradient = gp.log_marginal_likelihood(theta, eval_gradient=True)
+        value, ours = _gp.negative_log_likelihood(theta, u, z)
+        assert value == pytest.approx(-lml, rel=1e-10)
+        assert np.allclose(ours, -gradient, rtol=1e-8, atol=1e-10 * np.abs(gradient).max())
+
+
+def _central_difference(f, u, h=1e-5):
+    return np.column_stack([(f(u + h * e) - f(u - h * e)) / (2 * h) for e in np.eye(u.shape[1])])
+
+
+def test_posterior_and_acquisition_gradients_match_finite_differences():
+    from pcopt.solvers import _surrogate
+
+    rng = np.random.default_rng(0)
+    u = rng.uniform(size=(30, 3))
+    targets = [np.sin(5 * u[:, 0]) + u[:, 1] ** 2, np.cos(3 * u[:, 1]) + u[:, 2],
+               np.sin(4 * u[:, 0] + 3 * u[:, 2]) - 0.3, np.cos(5 * u[:, 1] * u[:, 0]) - 0.6]
+    models = [_surrogate.GPModel.fit(u, y) for y in targets]
+    query = rng.uniform(size=(6, 3))
+    mean, std, d_mean, d_std = models[0].predict_gradient(query)
+    assert np.allclose((mean, std), models[0].predict(query))
+    assert np.allclose(d_mean, _central_difference(lambda p: models[0].predict(p)[0], query), rtol=1e-5, atol=1e-6)
+    assert np.allclose(d_std, _central_difference(lambda p: models[0].predict(p)[1], query), rtol=1e-4, atol=1e-6)
+    assert np.allclose(models[0].predict_mean_gradient(query)[1], d_mean)
+    chebyshev = _surrogate.ChebyshevModel(models=tuple(models[:2]), weights=np.array([0.3, 0.7]), rho=0.05,
+                                          ideal=np.array([-1.5, -1.2]), scale=np.array([2.0, 2.5]),
+                                          samples=rng.standard_normal((64, 2)))
+    for objective in (models[0], chebyshev):
+        best = float(np.median(objective.predict(query)[0]))
+        for constraints in ([], models[2:3]):
+            acquisition = _acquisition.ConstrainedEI(objective, constraints, best)
+            value, gradient = acquisition.value_and_gradient(query)
+            assert np.allclose(value, acquisition(query))
+            moderate = value > -20.0  # where the log acquisition is not dominated by round-off
+            assert moderate.sum() >= 2
+            numeric = _central_difference(acquisition, query)[moderate]
+            assert np.allclose(gradient[moderate], numeric, rtol=1e-3, atol=1e-4 * np.abs(numeric).max())
