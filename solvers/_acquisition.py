@@ -16,6 +16,9 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.special import erfcx, log_ndtr
 
+from . import _gp
+from ._surrogate import ChebyshevModel
+
 _LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
@@ -34,19 +37,45 @@ def log_h(z: np.ndarray) -> np.ndarray:
 
 class ConstrainedEI:
     """log EI x P(feasible) at unit-cube points; ``best`` is the incumbent (None: no feasible yet).
-    ``objective`` and ``constraints`` are models with ``predict(u) -> (mean, std)``."""
+    ``objective`` and ``constraints`` are models with ``predict(u) -> (mean, std)``: GP models
+    (their GPs on the same inputs are predicted together, :class:`._gp.Stack`) or a
+    :class:`._surrogate.ChebyshevModel` of GP models."""
 
     def __init__(self, objective, constraints: Sequence, best: float | None, xi: float = 0.0):
         self.objective, self.constraints, self.best, self.xi = objective, list(constraints), best, xi
+        scalarised = isinstance(objective, ChebyshevModel)
+        leaves = list(self.constraints) + (list(objective.models) if scalarised else [objective])
+        groups: list[list[int]] = []
+        for i, leaf in enumerate(leaves):
+            group = next((g for g in groups if _gp.Stack.same_inputs(leaves[g[0]].gp, leaf.gp)), None)
+            group.append(i) if group is not None else groups.append([i])
+        self._stacks = [(_gp.Stack([leaves[i].gp for i in g]), g) for g in groups]
+        self._n_leaves = len(leaves)
+
+    def _moments(self, u: np.ndarray, gradient: bool) -> list:
+        """Per model (constraints, then the objective's GPs): its predict or predict_gradient."""
+        out = [None] * self._n_leaves
+        for stack, members in self._stacks:
+            arrays = stack.predict(u, gradient=gradient)
+            for row, i in enumerate(members):
+                out[i] = tuple(a[row] for a in arrays)
+        return out
+
+    def _objective(self, moments: list, gradient: bool):
+        own = moments[len(self.constraints):]
+        if not isinstance(self.objective, ChebyshevModel):
+            return own[0]
+        stacked = [np.stack([m[i] for m in own], axis=1) for i in range(4 if gradient else 2)]
+        return self.objective.combine_gradient(*stacked) if gradient else self.objective.combine(*stacked)
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
         u = np.atleast_2d(u)
+        moments = self._moments(u, gradient=False)
         value = np.zeros(len(u))
-        for model in self.constraints:
-            mean, std = model.predict(u)
+        for mean, std in moments[: len(self.constraints)]:
             value += log_ndtr(-mean / std)
         if self.best is not None:
-            mean, std = self.objective.predict(u)
+            mean, std = self._objective(moments, gradient=False)
             value += np.log(std) + log_h((self.best - self.xi - mean) / std)
         return value
 
@@ -55,16 +84,16 @@ class ConstrainedEI:
 
         d log Phi(z) / dz = phi(z) / Phi(z); d log h(z) / dz = Phi(z) / h(z)."""
         u = np.atleast_2d(u)
+        moments = self._moments(u, gradient=True)
         value, gradient = np.zeros(len(u)), np.zeros(u.shape)
-        for model in self.constraints:
-            mean, std, d_mean, d_std = model.predict_gradient(u)
+        for mean, std, d_mean, d_std in moments[: len(self.constraints)]:
             z = -mean / std
             log_cdf = log_ndtr(z)
             value += log_cdf
-            d_z = (-d_mean + z[:, None] * -d_std) / std[:, None]  # z = -mean / std
+            d_z = (-d_mean - z[:, None] * d_std) / std[:, None]  # z = -mean / std
             gradient += np.exp(-0.5 * z * z - _LOG_SQRT_2PI - log_cdf)[:, None] * d_z
         if self.best is not None:
-            mean, std, d_mean, d_std = self.objective.predict_gradient(u)
+            mean, std, d_mean, d_std = self._objective(moments, gradient=True)
             z = (self.best - self.xi - mean) / std
             log_hz = log_h(z)
             value += np.log(std) + log_hz

@@ -188,3 +188,50 @@ def condition(fitted: FittedGP, u: np.ndarray, y: np.ndarray) -> FittedGP:
     gp = GaussianProcessRegressor(fitted.gp.kernel_, alpha=JITTER, normalize_y=False, optimizer=None)
     gp.fit(u, (np.asarray(y, dtype=float) - fitted.y_mean) / fitted.y_std)
     return FittedGP(gp=gp, y_mean=fitted.y_mean, y_std=fitted.y_std)
+
+
+class Stack:
+    """Several fitted GPs on the same training inputs, predicted together: one distance
+    computation and one set of array operations for all of them (the acquisition search calls
+    every model at every step, and per-call overhead, not arithmetic, dominated)."""
+
+    def __init__(self, fitted: Sequence[FittedGP]):
+        self.X = fitted[0].gp.X_train_
+        factors = [f._factors() for f in fitted]
+        self.amplitude = np.array([a for a, _, _ in factors])[:, None, None]  # (M, 1, 1)
+        self.inv_l2 = np.array([np.broadcast_to(1.0 / (l * l), self.X.shape[1]) for _, l, _ in factors])  # (M, d)
+        self.noise = np.array([s for _, _, s in factors])[:, None]
+        self.alpha = np.array([f.gp.alpha_ for f in fitted])  # (M, n)
+        self.L = [np.asfortranarray(f.gp.L_) for f in fitted]
+        self.y_mean = np.array([f.y_mean for f in fitted])[:, None]
+        self.y_std = np.array([f.y_std for f in fitted])[:, None]
+
+    @staticmethod
+    def same_inputs(a: FittedGP, b: FittedGP) -> bool:
+        return a.gp.X_train_ is b.gp.X_train_ or (a.gp.X_train_.shape == b.gp.X_train_.shape
+                                                  and np.array_equal(a.gp.X_train_, b.gp.X_train_))
+
+    def predict(self, u: np.ndarray, *, gradient: bool = False):
+        """Means and standard deviations (M, m) at ``u`` (m, n_var); with ``gradient``, also
+        their gradients (M, m, n_var) (the formulas of :meth:`FittedGP.predict_gradient`)."""
+        u = np.atleast_2d(u)
+        diff = u[:, None, :] - self.X[None, :, :]  # (m, n, d)
+        r = np.sqrt(5.0 * np.einsum("knd,Md->Mkn", diff * diff, self.inv_l2))  # (M, m, n)
+        e = np.exp(-r)
+        k_trans = self.amplitude * (1.0 + r + r * r / 3.0) * e
+        mean = np.einsum("Mkn,Mn->Mk", k_trans, self.alpha)
+        v = [solve_triangular(L, k.T, lower=True, check_finite=False) for L, k in zip(self.L, k_trans)]  # (n, m) each
+        var = self.amplitude[:, :, 0] + self.noise - np.array([np.einsum("ij,ij->j", vi, vi) for vi in v])
+        std = np.sqrt(np.maximum(var, 1e-24))
+        if not gradient:
+            return self.y_mean + self.y_std * mean, self.y_std * std
+        w = np.array([solve_triangular(L, vi, lower=True, trans="T", check_finite=False).T
+                      for L, vi in zip(self.L, v)])  # (M, m, n): K^-1 k
+        c = (-5.0 / 3.0) * self.amplitude * (1.0 + r) * e  # (M, m, n)
+        d_mean = np.matmul((c * self.alpha[:, None, :]).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (M, m, d)
+        d_var = -2.0 * np.matmul((c * w).transpose(1, 0, 2), diff).transpose(1, 0, 2)
+        d_mean *= self.inv_l2[:, None, :]
+        d_var *= self.inv_l2[:, None, :]
+        d_std = np.where((var > 1e-24)[:, :, None], d_var / (2.0 * std[:, :, None]), 0.0)
+        s = self.y_std[:, :, None]
+        return self.y_mean + self.y_std * mean, self.y_std * std, s * d_mean, s * d_std

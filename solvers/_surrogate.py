@@ -66,33 +66,36 @@ class ChebyshevModel:
 
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         moments = [m.predict(u) for m in self.models]
-        mean = np.stack([m for m, _ in moments], axis=1)  # (n, m)
-        std = np.stack([s for _, s in moments], axis=1)
+        return self.combine(np.stack([m for m, _ in moments], axis=1), np.stack([s for _, s in moments], axis=1))
+
+    def combine(self, mean: np.ndarray, std: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The scalarised moments (n,) from the objectives' means and stds (n, m)."""
         values = self.scalarise(mean[:, None, :] + std[:, None, :] * self.samples[None, :, :])  # (n, n_samples)
         return values.mean(axis=1), np.maximum(values.std(axis=1), 1e-12)
 
     def predict_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Mean, std (m,) and their gradients (m, n_var): the sample moments differentiated
-        through each sample's active term of the max (almost everywhere unique)."""
+        """Mean, std (n,) and their gradients (n, n_var)."""
         moments = [m.predict_gradient(u) for m in self.models]
-        mean = np.stack([p[0] for p in moments], axis=1)  # (n, m)
-        std = np.stack([p[1] for p in moments], axis=1)
-        d_mean = np.stack([p[2] for p in moments], axis=1)  # (n, m, d)
-        d_std = np.stack([p[3] for p in moments], axis=1)
-        F = mean[:, None, :] + std[:, None, :] * self.samples[None, :, :]  # (n, s, m)
-        normed = (F - self.ideal) / self.scale
-        values = np.max(self.weights * normed, axis=-1) + self.rho * normed @ self.weights  # (n, s)
-        active = np.argmax(self.weights * normed, axis=-1)  # (n, s)
+        return self.combine_gradient(*(np.stack([p[i] for p in moments], axis=1) for i in range(4)))
+
+    def combine_gradient(self, mean, std, d_mean, d_std) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The scalarised moments (n,) and gradients (n, n_var) from the objectives' (n, m) and
+        (n, m, n_var): the sample moments differentiated through each sample's active term of
+        the max (almost everywhere unique)."""
+        normed = (mean[:, None, :] + std[:, None, :] * self.samples[None, :, :] - self.ideal) / self.scale  # (n, s, m)
+        terms = self.weights * normed
+        values = np.max(terms, axis=-1) + self.rho * normed @ self.weights  # (n, s)
+        active = np.argmax(terms, axis=-1)  # (n, s)
         slope = self.rho * self.weights / self.scale + np.where(
             np.arange(len(self.weights)) == active[..., None], self.weights / self.scale, 0.0)  # (n, s, m)
         # d value_s = sum_i slope_si (d mean_i + sample_si d std_i)
         d_values = (np.einsum("nsm,nmd->nsd", slope, d_mean)
                     + np.einsum("nsm,nmd->nsd", slope * self.samples[None, :, :], d_std))
         v_mean, v_std = values.mean(axis=1), values.std(axis=1)
-        d_v_mean = d_values.mean(axis=1)
-        d_v_std = np.einsum("ns,nsd->nd", values - v_mean[:, None], d_values) / (len(self.samples) * np.maximum(v_std, 1e-12))[:, None]
-        d_v_std = np.where((v_std > 1e-12)[:, None], d_v_std, 0.0)
-        return v_mean, np.maximum(v_std, 1e-12), d_v_mean, d_v_std
+        spread = v_std > 1e-12
+        d_v_std = np.einsum("ns,nsd->nd", values - v_mean[:, None], d_values) / (
+            len(self.samples) * np.where(spread, v_std, 1.0))[:, None]
+        return v_mean, np.maximum(v_std, 1e-12), d_values.mean(axis=1), np.where(spread[:, None], d_v_std, 0.0)
 
     def believe(self, u: np.ndarray) -> tuple["ChebyshevModel", float]:
         believed = [m.believe(u) for m in self.models]
