@@ -6,11 +6,14 @@
   The whole initial design is asked at once (parallel workers stay busy).
 - Each round fits GPs (:mod:`._gp`: Matérn-5/2 ARD, unit-cube inputs, standardised outputs)
   to the objective(s) and one per constraint, and proposes ``batch_size`` designs maximising
-  EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B; designs 2..q of a
+  EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B on its analytic
+  gradient, the GPs on the same inputs predicted together; designs 2..q of a
   round use the Kriging believer (the GPs, hyperparameters fixed, are conditioned on their
   own mean at the designs already picked). Hyperparameters are refitted once the data has
-  grown by ``refit_growth`` (10 %) since the last fit; in between, the GPs keep them and are
-  conditioned on the new data only (a fit costs O(n^3) per likelihood evaluation).
+  grown by ``refit_growth`` (10 %) since the last fit, each model's fit starting from its
+  previous hyperparameters (``refit_start = "previous"``; length scales capped, see
+  :mod:`._gp`); in between, the GPs keep them and are conditioned on the new data only (a
+  fit costs O(n^3) per likelihood evaluation).
 - Multi-objective problems (unless ``objective`` or ``weights`` picks one scalar cost):
   ParEGO (:mod:`._parego`), one augmented Chebyshev scalarisation per round with its weight
   drawn by the round's seeded generator. By default each objective has its own GP and the

@@ -245,6 +245,8 @@ def test_bo_rejects_unknown_choices():
     problem = make_problem("zdt1")
     with pytest.raises(InputError, match=r"driver\.weight_rule: must be one of"):
         make_driver("bo", problem, {"weight_rule": "random"})
+    with pytest.raises(InputError, match=r"driver\.refit_start: must be one of"):
+        make_driver("bo", problem, {"refit_start": "last"})
 
 
 def test_pssa_survives_a_swarm_that_failed_entirely(bnh):
