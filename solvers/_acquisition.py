@@ -113,7 +113,10 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     """Local optima of ``acquisition`` over [0, 1]^n_var, best first, as (log value, u).
 
     Starts: the best of ``n_candidates`` uniform points, plus each of ``anchors`` (e.g. the
-    best designs so far) nudged by a small random step.
+    best designs so far) nudged by a small random step. All starts climb in one L-BFGS-B run
+    on the sum of their acquisitions, each divided by its value at its start (at least 1),
+    so every model is predicted at all starts in one call; each start's best point seen
+    during the run is its result.
     """
     candidates = rng.uniform(size=(n_candidates, n_var))
     values = acquisition(candidates)
@@ -121,14 +124,32 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     nudged = np.clip(anchors + rng.normal(0.0, 1e-3, size=anchors.shape), 0.0, 1.0) if len(anchors) else anchors
     starts = np.vstack([candidates[order], nudged]) if len(anchors) else candidates[order]
     found = [(float(values[i]), candidates[i]) for i in order]
-    bounds = [(0.0, 1.0)] * n_var
-    for start in starts:
-        result = minimize(lambda u: _negated(acquisition, u), start, jac=True, method="L-BFGS-B",
-                          bounds=bounds, options={"maxiter": max_iter})
-        if np.isfinite(result.fun):
-            found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
+    found += _joint_climb(acquisition, starts, max_iter)
     found.sort(key=lambda t: -t[0])
     return found
+
+
+def _joint_climb(acquisition, starts: np.ndarray, max_iter: int) -> list[tuple[float, np.ndarray]]:
+    """Each start's best (log value, u) along one L-BFGS-B run of all starts together."""
+    k, n_var = starts.shape
+    start_values = acquisition(starts)
+    scale = np.where(np.isfinite(start_values), np.maximum(np.abs(start_values), 1.0), 1.0)
+    best_values = np.where(np.isfinite(start_values), start_values, -np.inf)
+    best_points = starts.copy()
+
+    def objective(flat: np.ndarray) -> tuple[float, np.ndarray]:
+        u = np.clip(flat.reshape(k, n_var), 0.0, 1.0)
+        value, gradient = acquisition.value_and_gradient(u)
+        finite = np.isfinite(value) & np.all(np.isfinite(gradient), axis=1)
+        better = finite & (value > best_values)
+        best_values[better], best_points[better] = value[better], u[better]
+        value = np.where(finite, value, start_values - scale)  # a non-finite point: no better than its start
+        gradient = np.where(finite[:, None], gradient, 0.0)
+        return -float(np.sum(value / scale)), -(gradient / scale[:, None]).ravel()
+
+    minimize(objective, starts.ravel(), jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * (k * n_var),
+             options={"maxiter": max_iter})
+    return [(float(v), p.copy()) for v, p in zip(best_values, best_points) if np.isfinite(v)]
 
 
 def _mean_and_gradient(model, u: np.ndarray) -> tuple[float, np.ndarray]:
