@@ -109,14 +109,15 @@ def _negated(acquisition, u: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.ndarray,
-             n_candidates: int, n_starts: int, max_iter: int = 60) -> list[tuple[float, np.ndarray]]:
+             n_candidates: int, n_starts: int, max_iter: int = 60, joint: bool = True) -> list[tuple[float, np.ndarray]]:
     """Local optima of ``acquisition`` over [0, 1]^n_var, best first, as (log value, u).
 
     Starts: the best of ``n_candidates`` uniform points, plus each of ``anchors`` (e.g. the
     best designs so far) nudged by a small random step. All starts climb in one L-BFGS-B run
     on the sum of their acquisitions, each divided by its value at its start (at least 1),
     so every model is predicted at all starts in one call; each start's best point seen
-    during the run is its result.
+    during the run is its result. ``joint=False``: one L-BFGS-B run per start (the search
+    before issue 14, on the analytic gradient).
     """
     candidates = rng.uniform(size=(n_candidates, n_var))
     values = acquisition(candidates)
@@ -124,7 +125,14 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     nudged = np.clip(anchors + rng.normal(0.0, 1e-3, size=anchors.shape), 0.0, 1.0) if len(anchors) else anchors
     starts = np.vstack([candidates[order], nudged]) if len(anchors) else candidates[order]
     found = [(float(values[i]), candidates[i]) for i in order]
-    found += _joint_climb(acquisition, starts, max_iter)
+    if joint:
+        found += _joint_climb(acquisition, starts, max_iter)
+    else:
+        for start in starts:
+            result = minimize(lambda u: _negated(acquisition, u), start, jac=True, method="L-BFGS-B",
+                              bounds=[(0.0, 1.0)] * n_var, options={"maxiter": max_iter})
+            if np.isfinite(result.fun):
+                found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
     found.sort(key=lambda t: -t[0])
     return found
 

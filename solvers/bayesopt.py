@@ -59,6 +59,8 @@ class BayesOptDriver(Driver):
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
         Option(name="refit_growth", type=float, default=0.1, low=0.0, high=100.0,
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
+        Option(name="search", type=str, default="joint",
+               doc='acquisition starts climb in one L-BFGS-B run ("joint") or one run each ("separate")'),
         Option(name="refit_start", type=str, default="previous",
                doc='a refit starts from "previous" (the last fit of that model, length scales capped) or "default"'),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
@@ -72,7 +74,7 @@ class BayesOptDriver(Driver):
     def _setup(self) -> None:
         s, p = self.settings, self.problem
         for name, allowed in (("weight_rule", ("gaps", "uniform")), ("parego_model", ("objectives", "scalar")),
-                              ("refit_start", ("previous", "default"))):
+                              ("refit_start", ("previous", "default")), ("search", ("joint", "separate"))):
             if s[name] not in allowed:
                 raise InputError(field=f"driver.{name}", reason=f"must be one of {list(allowed)} (got {s[name]!r})")
         self.cube = UnitCube(p)
@@ -203,7 +205,8 @@ class BayesOptDriver(Driver):
             acquisition = _acquisition.ConstrainedEI(models["objective"], [m for n, m in models.items() if n != "objective"],
                                                      best, s["xi"])
             found = _acquisition.maximise(acquisition, n_var=self.problem.n_var, rng=rng, anchors=anchors,
-                                          n_candidates=s["n_candidates"], n_starts=s["n_starts"])
+                                          n_candidates=s["n_candidates"], n_starts=s["n_starts"],
+                                          joint=s["search"] == "joint")
             u = next((u for _, u in found if self.cube.key(u) not in taken), None)
             u = self.cube.unseen(found[0][1], taken, rng) if u is None else u
             taken.add(self.cube.key(u))

@@ -247,6 +247,8 @@ def test_bo_rejects_unknown_choices():
         make_driver("bo", problem, {"weight_rule": "random"})
     with pytest.raises(InputError, match=r"driver\.refit_start: must be one of"):
         make_driver("bo", problem, {"refit_start": "last"})
+    with pytest.raises(InputError, match=r"driver\.search: must be one of"):
+        make_driver("bo", problem, {"search": "random"})
 
 
 def test_pssa_survives_a_swarm_that_failed_entirely(bnh):
@@ -275,3 +277,13 @@ def test_bo_refits_hyperparameters_once_the_data_grew_enough():
             thetas.append(driver.theta["f0"])
     assert fitted_at == [6, 6, 6, 9, 9, 9, 9, 9]  # data sizes 6..13: refits at 6 and at 1.5 x 6 = 9
     assert thetas[0] == thetas[2] and thetas[3] == thetas[7] and thetas[2] != thetas[3]
+
+
+def test_bo_separate_search_and_cold_refits_still_cover_bnh():
+    """The pre-issue-14 search (one L-BFGS-B run per start, refits from the default start) stays
+    available and proposes new feasible-seeking designs on BNH."""
+    problem = make_problem("bnh")
+    driver = make_driver("bo", problem, {"n_init": 6, "n_iterations": 6, "seed": 0, "search": "separate",
+                                         "refit_start": "default", "n_candidates": 100})
+    designs = np.vstack(run(driver, evaluator_for(problem)))
+    assert driver.done and len({problem.snap(x) for x in designs}) == len(designs) == 12
