@@ -4,6 +4,8 @@ The acquisition is log[EI(u) x prod_j P(g_j(u) <= 0)] for minimisation, EI from 
 objective GP and each probability from one constraint GP; with no feasible design yet it is
 the probability of feasibility alone. Logs keep the landscape informative where EI
 underflows (z << 0 uses the asymptotic form of log h(z), h(z) = z Phi(z) + phi(z)).
+L-BFGS-B follows the analytic gradient (the models' ``predict_gradient``): one point per
+step instead of n_var + 1 for a finite difference.
 """
 from __future__ import annotations
 
@@ -13,6 +15,9 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import minimize
 from scipy.special import erfcx, log_ndtr
+
+from . import _gp
+from ._surrogate import ChebyshevModel
 
 _LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
 
@@ -32,37 +37,87 @@ def log_h(z: np.ndarray) -> np.ndarray:
 
 class ConstrainedEI:
     """log EI x P(feasible) at unit-cube points; ``best`` is the incumbent (None: no feasible yet).
-    ``objective`` and ``constraints`` are models with ``predict(u) -> (mean, std)``."""
+    ``objective`` and ``constraints`` are models with ``predict(u) -> (mean, std)``: GP models
+    (their GPs on the same inputs are predicted together, :class:`._gp.Stack`) or a
+    :class:`._surrogate.ChebyshevModel` of GP models."""
 
     def __init__(self, objective, constraints: Sequence, best: float | None, xi: float = 0.0):
         self.objective, self.constraints, self.best, self.xi = objective, list(constraints), best, xi
+        scalarised = isinstance(objective, ChebyshevModel)
+        leaves = list(self.constraints) + (list(objective.models) if scalarised else [objective])
+        groups: list[list[int]] = []
+        for i, leaf in enumerate(leaves):
+            group = next((g for g in groups if _gp.Stack.same_inputs(leaves[g[0]].gp, leaf.gp)), None)
+            group.append(i) if group is not None else groups.append([i])
+        self._stacks = [(_gp.Stack([leaves[i].gp for i in g]), g) for g in groups]
+        self._n_leaves = len(leaves)
+
+    def _moments(self, u: np.ndarray, gradient: bool) -> list:
+        """Per model (constraints, then the objective's GPs): its predict or predict_gradient."""
+        out = [None] * self._n_leaves
+        for stack, members in self._stacks:
+            arrays = stack.predict(u, gradient=gradient)
+            for row, i in enumerate(members):
+                out[i] = tuple(a[row] for a in arrays)
+        return out
+
+    def _objective(self, moments: list, gradient: bool):
+        own = moments[len(self.constraints):]
+        if not isinstance(self.objective, ChebyshevModel):
+            return own[0]
+        stacked = [np.stack([m[i] for m in own], axis=1) for i in range(4 if gradient else 2)]
+        return self.objective.combine_gradient(*stacked) if gradient else self.objective.combine(*stacked)
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
         u = np.atleast_2d(u)
+        moments = self._moments(u, gradient=False)
         value = np.zeros(len(u))
-        for model in self.constraints:
-            mean, std = model.predict(u)
+        for mean, std in moments[: len(self.constraints)]:
             value += log_ndtr(-mean / std)
         if self.best is not None:
-            mean, std = self.objective.predict(u)
+            mean, std = self._objective(moments, gradient=False)
             value += np.log(std) + log_h((self.best - self.xi - mean) / std)
         return value
 
+    def value_and_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The acquisition (m,) and its gradient (m, n_var) at ``u`` (m, n_var).
 
-def _value_and_gradient(acquisition, u: np.ndarray, step: float = 1e-6) -> tuple[float, np.ndarray]:
-    """-acquisition and its forward-difference gradient, all points in one GP call."""
-    direction = np.where(u + step <= 1.0, step, -step)
-    points = np.vstack([u, u + np.diag(direction)])
-    values = -acquisition(points)
-    return float(values[0]), (values[1:] - values[0]) / direction
+        d log Phi(z) / dz = phi(z) / Phi(z); d log h(z) / dz = Phi(z) / h(z)."""
+        u = np.atleast_2d(u)
+        moments = self._moments(u, gradient=True)
+        value, gradient = np.zeros(len(u)), np.zeros(u.shape)
+        for mean, std, d_mean, d_std in moments[: len(self.constraints)]:
+            z = -mean / std
+            log_cdf = log_ndtr(z)
+            value += log_cdf
+            d_z = (-d_mean - z[:, None] * d_std) / std[:, None]  # z = -mean / std
+            gradient += np.exp(-0.5 * z * z - _LOG_SQRT_2PI - log_cdf)[:, None] * d_z
+        if self.best is not None:
+            mean, std, d_mean, d_std = self._objective(moments, gradient=True)
+            z = (self.best - self.xi - mean) / std
+            log_hz = log_h(z)
+            value += np.log(std) + log_hz
+            d_z = (-d_mean - z[:, None] * d_std) / std[:, None]
+            gradient += d_std / std[:, None] + np.exp(log_ndtr(z) - log_hz)[:, None] * d_z
+        return value, gradient
+
+
+def _negated(acquisition, u: np.ndarray) -> tuple[float, np.ndarray]:
+    """-acquisition and its analytic gradient at one point."""
+    value, gradient = acquisition.value_and_gradient(u[None])
+    return -float(value[0]), -gradient[0]
 
 
 def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.ndarray,
-             n_candidates: int, n_starts: int, max_iter: int = 60) -> list[tuple[float, np.ndarray]]:
+             n_candidates: int, n_starts: int, max_iter: int = 60, joint: bool = True) -> list[tuple[float, np.ndarray]]:
     """Local optima of ``acquisition`` over [0, 1]^n_var, best first, as (log value, u).
 
     Starts: the best of ``n_candidates`` uniform points, plus each of ``anchors`` (e.g. the
-    best designs so far) nudged by a small random step.
+    best designs so far) nudged by a small random step. All starts climb in one L-BFGS-B run
+    on the sum of their acquisitions, each divided by its value at its start (at least 1),
+    so every model is predicted at all starts in one call; each start's best point seen
+    during the run is its result. ``joint=False``: one L-BFGS-B run per start (the search
+    before issue 14, on the analytic gradient).
     """
     candidates = rng.uniform(size=(n_candidates, n_var))
     values = acquisition(candidates)
@@ -70,14 +125,44 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     nudged = np.clip(anchors + rng.normal(0.0, 1e-3, size=anchors.shape), 0.0, 1.0) if len(anchors) else anchors
     starts = np.vstack([candidates[order], nudged]) if len(anchors) else candidates[order]
     found = [(float(values[i]), candidates[i]) for i in order]
-    bounds = [(0.0, 1.0)] * n_var
-    for start in starts:
-        result = minimize(lambda u: _value_and_gradient(acquisition, u), start, jac=True, method="L-BFGS-B",
-                          bounds=bounds, options={"maxiter": max_iter})
-        if np.isfinite(result.fun):
-            found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
+    if joint:
+        found += _joint_climb(acquisition, starts, max_iter)
+    else:
+        for start in starts:
+            result = minimize(lambda u: _negated(acquisition, u), start, jac=True, method="L-BFGS-B",
+                              bounds=[(0.0, 1.0)] * n_var, options={"maxiter": max_iter})
+            if np.isfinite(result.fun):
+                found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
     found.sort(key=lambda t: -t[0])
     return found
+
+
+def _joint_climb(acquisition, starts: np.ndarray, max_iter: int) -> list[tuple[float, np.ndarray]]:
+    """Each start's best (log value, u) along one L-BFGS-B run of all starts together."""
+    k, n_var = starts.shape
+    start_values = acquisition(starts)
+    scale = np.where(np.isfinite(start_values), np.maximum(np.abs(start_values), 1.0), 1.0)
+    best_values = np.where(np.isfinite(start_values), start_values, -np.inf)
+    best_points = starts.copy()
+
+    def objective(flat: np.ndarray) -> tuple[float, np.ndarray]:
+        u = np.clip(flat.reshape(k, n_var), 0.0, 1.0)
+        value, gradient = acquisition.value_and_gradient(u)
+        finite = np.isfinite(value) & np.all(np.isfinite(gradient), axis=1)
+        better = finite & (value > best_values)
+        best_values[better], best_points[better] = value[better], u[better]
+        value = np.where(finite, value, start_values - scale)  # a non-finite point: no better than its start
+        gradient = np.where(finite[:, None], gradient, 0.0)
+        return -float(np.sum(value / scale)), -(gradient / scale[:, None]).ravel()
+
+    minimize(objective, starts.ravel(), jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * (k * n_var),
+             options={"maxiter": max_iter})
+    return [(float(v), p.copy()) for v, p in zip(best_values, best_points) if np.isfinite(v)]
+
+
+def _mean_and_gradient(model, u: np.ndarray) -> tuple[float, np.ndarray]:
+    mean, d_mean = model.predict_mean_gradient(u[None])
+    return float(mean[0]), d_mean[0]
 
 
 def predicted_ends(models: Sequence, u_data: np.ndarray, rng: np.random.Generator, n_candidates: int) -> np.ndarray:
@@ -87,9 +172,9 @@ def predicted_ends(models: Sequence, u_data: np.ndarray, rng: np.random.Generato
     bounds = [(0.0, 1.0)] * u_data.shape[1]
     ends = []
     for model in models:
-        start = probe[np.argmin(model.predict(probe)[0])]
-        result = minimize(lambda u: _value_and_gradient(lambda p: -model.predict(p)[0], u), start, jac=True,
+        start = probe[np.argmin(model.predict_mean(probe))]
+        result = minimize(lambda u: _mean_and_gradient(model, u), start, jac=True,
                           method="L-BFGS-B", bounds=bounds, options={"maxiter": 60})
         best = np.clip(result.x, 0.0, 1.0)[None]
-        ends.append([float(m.predict(best)[0][0]) for m in models])
+        ends.append([float(m.predict_mean(best)[0]) for m in models])
     return np.array(ends)

@@ -23,9 +23,9 @@ class GPModel:
     y: np.ndarray
 
     @classmethod
-    def fit(cls, u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta=None) -> "GPModel":
-        """Hyperparameters fitted, or fixed at ``theta``."""
-        return cls(gp=_gp.fit(u, y, max_iter=max_iter, theta=theta), u=u, y=y)
+    def fit(cls, u: np.ndarray, y: np.ndarray, *, max_iter: int = 200, theta=None, start=None) -> "GPModel":
+        """Hyperparameters fixed at ``theta``, else fitted (from ``start`` if given)."""
+        return cls(gp=_gp.fit(u, y, max_iter=max_iter, theta=theta, start=start), u=u, y=y)
 
     @property
     def theta(self) -> list[float]:
@@ -33,6 +33,16 @@ class GPModel:
 
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self.gp.predict(u)
+
+    def predict_mean(self, u: np.ndarray) -> np.ndarray:
+        return self.gp.predict_mean(u)
+
+    def predict_mean_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.gp.predict_mean_gradient(u)
+
+    def predict_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Mean, std (m,) and their gradients (m, n_var)."""
+        return self.gp.predict_gradient(u)
 
     def believe(self, u: np.ndarray) -> tuple["GPModel", float]:
         value = float(self.predict(u[None])[0][0])
@@ -56,10 +66,36 @@ class ChebyshevModel:
 
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         moments = [m.predict(u) for m in self.models]
-        mean = np.stack([m for m, _ in moments], axis=1)  # (n, m)
-        std = np.stack([s for _, s in moments], axis=1)
+        return self.combine(np.stack([m for m, _ in moments], axis=1), np.stack([s for _, s in moments], axis=1))
+
+    def combine(self, mean: np.ndarray, std: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The scalarised moments (n,) from the objectives' means and stds (n, m)."""
         values = self.scalarise(mean[:, None, :] + std[:, None, :] * self.samples[None, :, :])  # (n, n_samples)
         return values.mean(axis=1), np.maximum(values.std(axis=1), 1e-12)
+
+    def predict_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Mean, std (n,) and their gradients (n, n_var)."""
+        moments = [m.predict_gradient(u) for m in self.models]
+        return self.combine_gradient(*(np.stack([p[i] for p in moments], axis=1) for i in range(4)))
+
+    def combine_gradient(self, mean, std, d_mean, d_std) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The scalarised moments (n,) and gradients (n, n_var) from the objectives' (n, m) and
+        (n, m, n_var): the sample moments differentiated through each sample's active term of
+        the max (almost everywhere unique)."""
+        normed = (mean[:, None, :] + std[:, None, :] * self.samples[None, :, :] - self.ideal) / self.scale  # (n, s, m)
+        terms = self.weights * normed
+        values = np.max(terms, axis=-1) + self.rho * normed @ self.weights  # (n, s)
+        active = np.argmax(terms, axis=-1)  # (n, s)
+        slope = self.rho * self.weights / self.scale + np.where(
+            np.arange(len(self.weights)) == active[..., None], self.weights / self.scale, 0.0)  # (n, s, m)
+        # d value_s = sum_i slope_si (d mean_i + sample_si d std_i)
+        d_values = (np.einsum("nsm,nmd->nsd", slope, d_mean)
+                    + np.einsum("nsm,nmd->nsd", slope * self.samples[None, :, :], d_std))
+        v_mean, v_std = values.mean(axis=1), values.std(axis=1)
+        spread = v_std > 1e-12
+        d_v_std = np.einsum("ns,nsd->nd", values - v_mean[:, None], d_values) / (
+            len(self.samples) * np.where(spread, v_std, 1.0))[:, None]
+        return v_mean, np.maximum(v_std, 1e-12), d_values.mean(axis=1), np.where(spread[:, None], d_v_std, 0.0)
 
     def believe(self, u: np.ndarray) -> tuple["ChebyshevModel", float]:
         believed = [m.believe(u) for m in self.models]

@@ -6,11 +6,14 @@
   The whole initial design is asked at once (parallel workers stay busy).
 - Each round fits GPs (:mod:`._gp`: Matérn-5/2 ARD, unit-cube inputs, standardised outputs)
   to the objective(s) and one per constraint, and proposes ``batch_size`` designs maximising
-  EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B; designs 2..q of a
+  EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B on its analytic
+  gradient, the GPs on the same inputs predicted together; designs 2..q of a
   round use the Kriging believer (the GPs, hyperparameters fixed, are conditioned on their
   own mean at the designs already picked). Hyperparameters are refitted once the data has
-  grown by ``refit_growth`` (10 %) since the last fit; in between, the GPs keep them and are
-  conditioned on the new data only (a fit costs O(n^3) per likelihood evaluation).
+  grown by ``refit_growth`` (10 %) since the last fit, each model's fit starting from its
+  previous hyperparameters (``refit_start = "previous"``; length scales capped, see
+  :mod:`._gp`); in between, the GPs keep them and are conditioned on the new data only (a
+  fit costs O(n^3) per likelihood evaluation).
 - Multi-objective problems (unless ``objective`` or ``weights`` picks one scalar cost):
   ParEGO (:mod:`._parego`), one augmented Chebyshev scalarisation per round with its weight
   drawn by the round's seeded generator. By default each objective has its own GP and the
@@ -56,6 +59,10 @@ class BayesOptDriver(Driver):
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
         Option(name="refit_growth", type=float, default=0.1, low=0.0, high=100.0,
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
+        Option(name="search", type=str, default="separate",
+               doc='acquisition starts climb in one L-BFGS-B run ("joint") or one run each ("separate")'),
+        Option(name="refit_start", type=str, default="default",
+               doc='a refit starts from "previous" (the last fit of that model, length scales capped) or "default"'),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
         Option(name="include_reference", type=bool, default=False,
                doc="the problem's reference (benchmark) design is the first of the initial design"),
@@ -66,7 +73,8 @@ class BayesOptDriver(Driver):
     # -- set-up -------------------------------------------------------------------------
     def _setup(self) -> None:
         s, p = self.settings, self.problem
-        for name, allowed in (("weight_rule", ("gaps", "uniform")), ("parego_model", ("objectives", "scalar"))):
+        for name, allowed in (("weight_rule", ("gaps", "uniform")), ("parego_model", ("objectives", "scalar")),
+                              ("refit_start", ("previous", "default")), ("search", ("joint", "separate"))):
             if s[name] not in allowed:
                 raise InputError(field=f"driver.{name}", reason=f"must be one of {list(allowed)} (got {s[name]!r})")
         self.cube = UnitCube(p)
@@ -142,8 +150,10 @@ class BayesOptDriver(Driver):
         refit = len(self.U) >= (1.0 + s["refit_growth"]) * self.fitted_at or not self.theta
 
         def fit(name, u, y):
-            model = _surrogate.GPModel.fit(u, y, max_iter=s["gp_max_iter"],
-                                           theta=None if refit or name not in self.theta else self.theta[name])
+            earlier = self.theta.get(name)
+            warm = earlier if refit and s["refit_start"] == "previous" else None
+            model = _surrogate.GPModel.fit(u, y, max_iter=s["gp_max_iter"], start=warm,
+                                           theta=None if refit or earlier is None else earlier)
             self.theta[name] = model.theta
             return model
 
@@ -195,7 +205,8 @@ class BayesOptDriver(Driver):
             acquisition = _acquisition.ConstrainedEI(models["objective"], [m for n, m in models.items() if n != "objective"],
                                                      best, s["xi"])
             found = _acquisition.maximise(acquisition, n_var=self.problem.n_var, rng=rng, anchors=anchors,
-                                          n_candidates=s["n_candidates"], n_starts=s["n_starts"])
+                                          n_candidates=s["n_candidates"], n_starts=s["n_starts"],
+                                          joint=s["search"] == "joint")
             u = next((u for _, u in found if self.cube.key(u) not in taken), None)
             u = self.cube.unseen(found[0][1], taken, rng) if u is None else u
             taken.add(self.cube.key(u))
