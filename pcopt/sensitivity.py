@@ -191,7 +191,10 @@ def run_sensitivity(spec: StudySpec, *, measure: str, samples: int = 64, oat_poi
                     if failed:
                         note = f"{failed} of {len(y)} Sobol samples failed or lack {measure!r}: no indices"
                     else:
-                        found = sobol_analyze.analyze(salib, y, calc_second_order=False, conf_level=0.95, seed=seed)
+                        # the bootstrap's seed: SALib's analyze ignores a seed of 0 (`if seed:`) and then
+                        # resamples from numpy's global generator, so its intervals would change run to run
+                        found = sobol_analyze.analyze(salib, y, calc_second_order=False, conf_level=0.95,
+                                                      seed=seed + 1)
                         sobol = SobolIndices(**{k: np.asarray(found[k], dtype=float)
                                                 for k in ("S1", "S1_conf", "ST", "ST_conf")})
                         note = ""

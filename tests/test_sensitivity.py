@@ -70,6 +70,10 @@ def test_sobol_indices_of_ishigami_match_the_analytic_values(tmp_path):
     assert result.ranking() == ["x1", "x2", "x3"]
     assert abs(s.S1[2]) < 0.05 and s.ST[2] > 0.15  # x3 acts only through its interaction with x1
     assert np.all(s.ST_conf > 0) and np.all(s.ST_conf < 0.1)
+    np.random.seed(12345)  # the bootstrap must not draw from numpy's global generator (SALib does when seed = 0)
+    again = run_sensitivity(spec(tmp_path), measure="f", samples=1024, oat_points=0, store=MemoryStore()).sobol
+    np.testing.assert_array_equal(again.ST_conf, s.ST_conf)
+    np.testing.assert_array_equal(again.S1_conf, s.S1_conf)
 
 
 def test_oat_curves_sweep_one_variable_about_the_centre(tmp_path):
