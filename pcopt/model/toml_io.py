@@ -143,17 +143,22 @@ def _model_file(document: dict, source: str, name: str) -> ModelFile:
                      scenario_settings=settings)
 
 
+def _pop_base(table: dict, field: str, builtin):
+    """The built-in named by ``table``'s ``base`` key (removed from ``table``), or None without one."""
+    if "base" not in table:
+        return None
+    base_name = table.pop("base")
+    if not isinstance(base_name, str):
+        raise InputError(field=field, reason=f"expected the name of a built-in (got {_kind(base_name)})")
+    try:
+        return builtin(base_name)
+    except InputError as exc:
+        raise InputError(field=field, reason=exc.reason) from None
+
+
 def _with_base(cls, table: dict, path: str, builtin, name: str):
     table = dict(table)
-    base = None
-    if "base" in table:
-        base_name = table.pop("base")
-        if not isinstance(base_name, str):
-            raise InputError(field=f"{path}.base", reason=f"expected the name of a built-in (got {_kind(base_name)})")
-        try:
-            base = builtin(base_name)
-        except InputError as exc:
-            raise InputError(field=f"{path}.base", reason=exc.reason) from None
+    base = _pop_base(table, f"{path}.base", builtin)
     table.setdefault("name", name)
     return _load_dataclass(cls, table, f"{path}.", base)
 
@@ -217,15 +222,8 @@ def _with_parallel(table: dict, path: str, base):
         raise InputError(field=f"{path}parallel", reason=f"expected a table (got {_kind(inner)})")
     own = _load_dataclass(Catenary, table, path, None if base is None else dataclasses.replace(base, parallel=None))
     inner = dict(inner)
-    if "base" in inner:
-        name = inner.pop("base")
-        if not isinstance(name, str):
-            raise InputError(field=f"{path}parallel.base", reason=f"expected the name of a built-in (got {_kind(name)})")
-        try:
-            start = builtin_catenary(name)
-        except InputError as exc:
-            raise InputError(field=f"{path}parallel.base", reason=exc.reason) from None
-    else:
+    start = _pop_base(inner, f"{path}parallel.base", builtin_catenary)
+    if start is None:
         start = base.parallel if base is not None and base.parallel is not None else own
     parallel = _load_dataclass(Catenary, inner, f"{path}parallel.", dataclasses.replace(start, parallel=None))
     try:
