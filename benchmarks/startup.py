@@ -3,13 +3,16 @@
     python benchmarks/startup.py [--repeats 7] [--before OTHER_CHECKOUT]
 
 Each case runs in a new interpreter from the repository root (that checkout's pcopt), with a
-warm numba cache (one untimed run first). Prints the median wall time of each case and its
-ratio to the ``python -c pass`` baseline measured in the same run, and for ``pcopt simulate
---speed 300 --json`` the median of (process time - the wall_s it reports): the start-up a user
-pays on top of the simulation. ``--before`` times another checkout (e.g. ``git archive COMMIT``
-unpacked) in the same run, interleaved, for a before/after table. Also lists the heavy modules
-``pcopt --help`` imports. Targets (issue 14): ``pcopt --help`` under 0.3 s; simulate within
-0.5 s of its own wall_s.
+warm numba cache and a built ahead-of-time kernel module (one untimed run of each case first;
+the first may build it, pcopt.fem.aot). ``pcopt simulate --speed 300 --json`` runs twice per
+repeat: with the ahead-of-time compiled kernels (the default) and with ``PCOPT_AOT=0`` (numba's
+JIT cache). Prints the median wall time and CPU time (user + sys) of each case and its ratio to
+the ``python -c pass`` baseline measured in the same run, and for simulate the median of
+(process time - the wall_s it reports): the start-up a user pays on top of the simulation.
+``--before`` times another checkout (e.g. ``git archive COMMIT`` unpacked) in the same run,
+interleaved, for a before/after table. Also lists the heavy modules ``pcopt --help`` imports
+and the CPU time of importing scipy.signal alone (what the run's filter needs). Targets
+(issue 14): ``pcopt --help`` under 0.3 s; simulate within 0.5 s of its own wall_s.
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -26,23 +30,31 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 HEAVY = ("numpy", "numba", "scipy", "scipy.signal", "pandas", "matplotlib", "sklearn", "pymoo", "dask", "tqdm",
          "joblib")
-CASES = {"pcopt --help": ["-m", "pcopt", "--help"],
-         "pcopt simulate --speed 300 --json": ["-m", "pcopt", "simulate", "--speed", "300", "--json"]}
+SIMULATE = ["-m", "pcopt", "simulate", "--speed", "300", "--json"]
+CASES = {"pcopt --help": (["-m", "pcopt", "--help"], {}),
+         "simulate --speed 300 --json (AOT)": (SIMULATE, {}),
+         "simulate ... PCOPT_AOT=0 (JIT)": (SIMULATE, {"PCOPT_AOT": "0"})}
 BASELINE = ["-c", "pass"]
 IMPORTED = ("import sys\nfrom pcopt.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
             "print('HEAVY:', *[m for m in {heavy!r} if m in sys.modules])")
 
 
-def timed(args: list[str], root: Path) -> tuple[float, str]:
-    env = dict(os.environ, PYTHONPATH=str(root))
-    start = time.perf_counter()
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(args: list[str], root: Path, env: dict | None = None) -> tuple[float, float, str]:
+    """(wall s, CPU s, stdout) of ``python ARGS`` in a fresh process."""
+    env = dict(os.environ, PYTHONPATH=str(root), **(env or {}))
+    cpu, start = _children_cpu(), time.perf_counter()
     done = subprocess.run([sys.executable, *args], cwd=root, env=env, capture_output=True, text=True, check=True)
-    return time.perf_counter() - start, done.stdout
+    return time.perf_counter() - start, _children_cpu() - cpu, done.stdout
 
 
 def heavy_imports(argv: list[str], root: Path) -> list[str]:
     code = IMPORTED.format(argv=argv, heavy=HEAVY)
-    _, out = timed(["-c", code], root)
+    out = timed(["-c", code], root)[2]
     return [line for line in out.splitlines() if line.startswith("HEAVY:")][-1].split()[1:]
 
 
@@ -52,35 +64,43 @@ def main() -> None:
     parser.add_argument("--before", type=Path, help="another checkout to time in the same run")
     args = parser.parse_args()
     roots = {"this": ROOT} if args.before is None else {"before": args.before.resolve(), "this": ROOT}
-    for root in roots.values():  # warm the numba cache and the OS file cache
-        for case in CASES.values():
-            timed(case, root)
+    for root in roots.values():  # warm the numba cache, build the AOT module, warm the OS file cache
+        for case, env in CASES.values():
+            timed(case, root, env)
     base: list[float] = []
-    times = {(label, name): [] for label in roots for name in CASES}
-    overhead: dict[str, list[float]] = {label: [] for label in roots}
-    jit: dict[str, list[float]] = {label: [] for label in roots}
+    keys = [(label, name) for label in roots for name in CASES]
+    wall = {k: [] for k in keys}
+    cpu = {k: [] for k in keys}
+    overhead = {k: [] for k in keys if "simulate" in k[1]}
+    jit = {k: [] for k in overhead}
+    scipy_signal = []
     for _ in range(args.repeats):  # interleaved, so that load changes hit every case alike
         base.append(timed(BASELINE, ROOT)[0])
+        scipy_signal.append(timed(["-c", "import numpy; import scipy.signal"], ROOT)[1]
+                            - timed(["-c", "import numpy"], ROOT)[1])
         for label, root in roots.items():
-            for name, case in CASES.items():
-                seconds, out = timed(case, root)
-                times[label, name].append(seconds)
-                if "simulate" in name:
+            for name, (case, env) in CASES.items():
+                seconds, cpu_s, out = timed(case, root, env)
+                wall[label, name].append(seconds)
+                cpu[label, name].append(cpu_s)
+                if (label, name) in overhead:
                     run = json.loads(out)
-                    overhead[label].append(seconds - run["wall_s"])
-                    jit[label].append(run.get("jit_s", math.nan))
+                    overhead[label, name].append(seconds - run["wall_s"])
+                    jit[label, name].append(run.get("jit_s", math.nan))
     baseline = statistics.median(base)
     print(f"fresh processes, median of {args.repeats}; baseline python -c pass = {baseline:.3f} s; "
-          f"load average {os.getloadavg()[0]:.2f}")
-    print(f"{'checkout':<9}{'case':<36}{'median s':>10}{'x baseline':>12}")
-    for (label, name), values in times.items():
-        med = statistics.median(values)
-        print(f"{label:<9}{name:<36}{med:10.3f}{med / baseline:12.1f}")
-    for label in roots:
-        loading = statistics.median(jit[label])
-        print(f"{label:<9}simulate: process time - its wall_s = {statistics.median(overhead[label]):.3f} s"
-              + (f" (of which jit_s, loading the kernels before the clock: {loading:.3f} s)" if math.isfinite(loading)
+          f"load average {os.getloadavg()[0]:.2f} (2 cores: above ~1.5, wall times are inflated; CPU times less so)")
+    print(f"{'checkout':<9}{'case':<36}{'wall s':>8}{'x baseline':>12}{'CPU s':>8}")
+    for key in keys:
+        med = statistics.median(wall[key])
+        print(f"{key[0]:<9}{key[1]:<36}{med:8.3f}{med / baseline:12.1f}{statistics.median(cpu[key]):8.3f}")
+    for (label, name), values in overhead.items():
+        loading = statistics.median(jit[label, name])
+        print(f"{label:<9}{name}: process time - its wall_s = {statistics.median(values):.3f} s"
+              + (f" (of which jit_s, loading before the clock: {loading:.3f} s)" if math.isfinite(loading)
                  else " (its wall_s includes loading the kernels)"))
+    print(f"CPU time of importing scipy.signal after numpy (the run's filter needs it): "
+          f"{statistics.median(scipy_signal):.3f} s")
     for label, root in roots.items():
         print(f"{label:<9}heavy modules imported by pcopt --help: {' '.join(heavy_imports(['--help'], root)) or 'none'}")
 

@@ -1,9 +1,13 @@
 """Fixtures shared by the study tests."""
+import os
 from pathlib import Path
 
 import pytest
 
 HERE = Path(__file__).parent
+# the suite tests numba's JIT path (what a first run and a failed ahead-of-time build use), in this
+# process and in the subprocesses it starts; tests/test_aot.py turns the compiled kernels on itself
+os.environ.setdefault("PCOPT_AOT", "0")
 
 
 @pytest.fixture

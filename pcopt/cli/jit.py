@@ -1,5 +1,7 @@
 """The simulator's numba kernels at the command line: tell a cold on-disk cache (the first run
-compiles for some 20-60 s) and load or compile them before a run's clock starts."""
+compiles for some 20-60 s) and load or compile them before a run's clock starts. The kernels a
+run calls from Python are compiled ahead of time once (pcopt.fem.aot; ``PCOPT_AOT=0`` turns it
+off): then a run loads an extension module and never starts numba's compiler."""
 from __future__ import annotations
 
 import dataclasses
@@ -7,6 +9,7 @@ import sys
 import time
 
 COLD_NOTE = "compiling the simulator on first use (about 20-60 s; cached afterwards)"
+BUILD_NOTE = "compiling the simulator ahead of time on first use (about 1-2 min; cached afterwards)"
 
 
 def _entry_kernels():
@@ -19,6 +22,10 @@ def _entry_kernels():
 def cache_is_cold() -> bool | None:
     """True if some kernel has no compiled version in numba's on-disk cache for this source
     (so the next run compiles), False if all have one, None if it cannot be told."""
+    from ..fem import aot
+
+    if aot.available():  # runs load the compiled module, not numba's cache
+        return False
     try:
         return any(not kernel.signatures and not kernel._cache._cache_file._load_index()
                    for kernel in _entry_kernels())
@@ -32,15 +39,38 @@ def announce_compilation(command: str) -> None:
         print(f"pcopt {command}: {COLD_NOTE}", file=sys.stderr, flush=True)
 
 
+def compiled_ahead(command: str) -> bool:
+    """True if runs use the ahead-of-time compiled kernels, building them first if this version
+    of the sources has none (a note on stderr; if the build fails, one more note, once per
+    version, and runs use numba's JIT)."""
+    from ..fem import aot
+
+    if not aot.enabled():
+        return False
+    if not aot.available() and not aot.failed():
+        print(f"pcopt {command}: {BUILD_NOTE}", file=sys.stderr, flush=True)
+        reason = aot.build()
+        if reason is not None:
+            print(f"pcopt {command}: could not compile ahead of time ({reason}); using numba's JIT "
+                  f"(PCOPT_AOT=0 skips this)", file=sys.stderr, flush=True)
+    return aot.available()
+
+
 def warm_up(command: str) -> float:
-    """Load (or, on a cold cache, compile) every kernel a run calls, by a run of a 3-span line on
-    a coarse mesh and time step; returns the seconds it took. Announces a cold cache first."""
+    """Load (or, on a cold cache, compile) every kernel a run calls; returns the seconds it took.
+    With the ahead-of-time compiled kernels: load them and import the run's filter (scipy.signal).
+    Otherwise a run of a 3-span line on a coarse mesh and time step through numba's JIT,
+    announcing a cold cache first."""
     from ..errors import PcoptError
     from ..model import Scenario, builtin_catenary, builtin_pantograph
     from ..simulator import simulate
 
-    announce_compilation(command)
     start = time.perf_counter()
+    if compiled_ahead(command):
+        import scipy.signal  # noqa: F401 - what metrics.lowpass imports in the run
+
+        return time.perf_counter() - start
+    announce_compilation(command)
     line = dataclasses.replace(builtin_catenary("en50318-2002"), n_spans=3)
     coarse = Scenario.at_kmh(200.0, dt=0.01, element_length=5.0, messenger_element_length=10.0, analysis_spans=(2, 2))
     try:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .aot import entry
 from .bundles import StepOperator
 
 
@@ -18,6 +19,7 @@ def add_entries(ab: np.ndarray, rows: np.ndarray, cols: np.ndarray, values: np.n
     np.add.at(ab, (rows[keep] - cols[keep], cols[keep]), values[keep])
 
 
+@entry
 @njit(cache=True)
 def cholesky(ab):
     """Lower band Cholesky factor L (same storage) of the SPD band matrix ``ab``."""
@@ -40,6 +42,7 @@ def cholesky(ab):
     return L
 
 
+@entry
 @njit(cache=True)
 def solve(L, b, out):
     """out = A^-1 b for A = L L^T (forward then backward substitution)."""
@@ -57,6 +60,7 @@ def solve(L, b, out):
         out[i] = s / L[0, i]
 
 
+@entry
 @njit(cache=True)
 def symv_add(ab, x, out):
     """out += A x for the symmetric band matrix A."""
@@ -99,6 +103,7 @@ def window_apply(L, lo, idx, vals, out):
     out[:m] = z
 
 
+@entry
 @njit(cache=True)
 def window_solve(ab, lo, hi, idx, vals):
     """Windowed solve of A z = f on [lo, hi]; see :func:`window_factor`."""
@@ -141,6 +146,7 @@ def step_operator(L: np.ndarray, M: np.ndarray, C: np.ndarray, free: np.ndarray)
                         extra_rows=extra_rows, extra_cols=extra_cols, extra_mc=extra_mc)
 
 
+@entry
 @njit(cache=True)
 def _pair_storage(rm, rc):
     """M and C (full rows, :func:`row_storage`) on their joint sparsity by pairs of rows (2k, 2k + 1):

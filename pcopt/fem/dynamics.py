@@ -24,11 +24,13 @@ import numpy as np
 from numba import njit
 
 from . import band, phases
+from .aot import entry
 from .bundles import Corrections, Droppers, StepPredictor
 from .corrections import solve_active_set
 from .heads import stage_contact_force
 
 
+@entry
 @njit(cache=True)
 def contact_shape(x_nodes, x, dof_contact):
     """DOFs and Hermite shape values of the contact-wire point at x (m)."""
@@ -205,6 +207,7 @@ def _record(cat, drop, u, lam, out, row):
     return True
 
 
+@entry
 @njit(cache=True)
 def integrate(cat, scheme, drop, pans, state, out, n_steps, clock=None):
     """Advance ``n_steps``; returns the step at which the state ran away, or -1.
