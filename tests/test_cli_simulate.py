@@ -340,7 +340,8 @@ def test_warm_up_leaves_nothing_to_load_inside_the_timed_run():
         "from pcopt.cli.jit import warm_up\nfrom pcopt.model import *\nfrom pcopt.simulator import simulate\n"
         "def signatures():\n"
         "    return {(m.__name__, n): len(d.signatures) for m in (band, corrections, dynamics)\n"
-        "            for n, d in vars(m).items() if isinstance(d, numba.core.registry.CPUDispatcher)}\n"
+        "            for n, d in vars(m).items()\n"
+        "            if isinstance(getattr(d, 'dispatcher', d), numba.core.registry.CPUDispatcher)}\n"
         "before = signatures(); warm_up('simulate'); warmed = signatures()\n"
         "simulate(builtin_catenary('en50318-2002'), builtin_pantograph('en50318-2002'), Scenario.at_kmh(300))\n"
         "print(sum(before.values()), sum(warmed.values()) > 0, warmed == signatures())\n")
