@@ -35,6 +35,25 @@ CASES = {"pcopt --help": (["-m", "pcopt", "--help"], {}),
          "simulate --speed 300 --json (AOT)": (SIMULATE, {}),
          "simulate ... PCOPT_AOT=0 (JIT)": (SIMULATE, {"PCOPT_AOT": "0"})}
 BASELINE = ["-c", "pass"]
+WARM = """import json, statistics, sys, time
+from pcopt.fem import aot
+from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
+from pcopt.simulator import simulate
+args = builtin_catenary("en50318-2002"), builtin_pantograph("en50318-2002"), Scenario.at_kmh(300.0)
+compiled = aot.load()
+assert compiled, "no ahead-of-time module built for these sources"
+times = {"AOT": [], "JIT": []}
+for name in ("JIT", "AOT"):  # load the JIT cache and the module once, untimed
+    aot.reset(compiled if name == "AOT" else {})
+    simulate(*args)
+for _ in range(int(sys.argv[1])):
+    for name in times:
+        aot.reset(compiled if name == "AOT" else {})
+        cpu = time.process_time()
+        wall = simulate(*args).wall_s
+        times[name].append((wall, time.process_time() - cpu))
+print(json.dumps({k: [statistics.median(w for w, _ in v), statistics.median(c for _, c in v)] for k, v in times.items()}))
+"""
 IMPORTED = ("import sys\nfrom pcopt.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
             "print('HEAVY:', *[m for m in {heavy!r} if m in sys.modules])")
 
@@ -101,6 +120,10 @@ def main() -> None:
                  else " (its wall_s includes loading the kernels)"))
     print(f"CPU time of importing scipy.signal after numpy (the run's filter needs it): "
           f"{statistics.median(scipy_signal):.3f} s")
+    warm = json.loads(timed(["-c", WARM, str(args.repeats)], ROOT)[2])
+    print(f"warm runs in one process, EN 50318 at 300 km/h, alternating, median of {args.repeats}: "
+          + "; ".join(f"{k} wall_s {w:.3f} s, CPU {c:.3f} s" for k, (w, c) in warm.items())
+          + f"; AOT/JIT CPU ratio {warm['AOT'][1] / warm['JIT'][1]:.3f}")
     for label, root in roots.items():
         print(f"{label:<9}heavy modules imported by pcopt --help: {' '.join(heavy_imports(['--help'], root)) or 'none'}")
 

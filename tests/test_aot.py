@@ -143,7 +143,8 @@ def test_a_run_with_the_compiled_kernels_equals_the_jit_run(tmp_path):
             "line = dataclasses.replace(builtin_catenary('en50318-2002'), n_spans=5)\n"
             "r = simulate(line, builtin_pantograph('en50318-2002'), Scenario.at_kmh(250, analysis_spans=(2, 4)))\n"
             "np.save(sys.argv[1], r.pantographs[0].force_raw)\n"
-            "print(json.dumps({n: len(k.signatures) for n, k in aot.ENTRIES.items()}))\nprint(aot.available())\n")
+            "numba = 'numba' in sys.modules\n"
+            "print(json.dumps({n: len(k.signatures) for n, k in aot.ENTRIES.items()}))\nprint(aot.available(), numba)\n")
     env = dict(os.environ, PYTHONPATH=str(ROOT), PCOPT_AOT_DIR=str(tmp_path / "aot"))
     build = subprocess.run([sys.executable, "-c", "from pcopt.fem import aot; print(aot.build())"], env=env,
                            capture_output=True, text=True, timeout=1800)
@@ -153,10 +154,10 @@ def test_a_run_with_the_compiled_kernels_equals_the_jit_run(tmp_path):
         out = subprocess.run([sys.executable, "-c", code, str(tmp_path / f"f{switch}.npy")], capture_output=True,
                              text=True, env=dict(env, PCOPT_AOT=switch), timeout=900)
         assert out.returncode == 0, out.stderr
-        signatures, available = out.stdout.splitlines()[-2:]
+        signatures, available = out.stdout.splitlines()[-2:]  # available: "True False" (no numba imported)
         runs[switch] = (json.loads(signatures), available, np.load(tmp_path / f"f{switch}.npy"))
     (sig_on, on, f_on), (sig_off, off, f_off) = runs["1"], runs["0"]
-    assert (on, off) == ("True", "False")
+    assert (on, off) == ("True False", "False True")  # the compiled run never imported numba
     assert sum(sig_on.values()) == 0 and sig_off["dynamics.integrate"] == 1
     assert np.max(np.abs(f_on - f_off)) <= 1e-9 * np.max(np.abs(f_off))
 
@@ -166,3 +167,18 @@ def test_the_probe_run_records_every_entry_kernel_a_simulation_calls():
     signatures = aot._probe_signatures()
     assert sorted(signatures) == sorted(aot.ENTRIES)
     assert all(len(s) == 1 for s in signatures.values())
+
+
+def test_numba_is_imported_when_a_kernel_first_needs_it():
+    """pcopt.fem.lazy: importing the simulator imports no numba; the first JIT call does, and
+    then numba sees real dispatchers (and the phase-clock intrinsic) in the kernels' modules."""
+    code = ("import sys\nimport numpy as np\nimport pcopt.simulator\nfrom pcopt.fem import band, phases\n"
+            "before = 'numba' in sys.modules\n"
+            "clock = np.zeros(len(phases.PHASES), np.int64)\nphases.lap(clock, 0, phases.start(clock))\n"
+            "from numba.core.registry import CPUDispatcher\n"
+            "print(before, isinstance(band._product, CPUDispatcher), isinstance(band.cholesky.dispatcher, CPUDispatcher),"
+            " clock[0] > 0)\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT), PCOPT_AOT="0"))
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["False", "True", "True", "True"]

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .lazy import real
+
 SWITCH_ENV = "PCOPT_AOT"  # "0": never load the compiled module (numba's JIT only)
 DIR_ENV = "PCOPT_AOT_DIR"
 FORMAT = 1  # of the cache files; bump when their layout changes
@@ -44,11 +46,16 @@ class Kernel:
     (``_numba_type_``). Other attributes (``signatures``, ``py_func``, ...) are the dispatcher's."""
 
     def __init__(self, dispatcher):
-        self.dispatcher = dispatcher
+        self._dispatcher = dispatcher  # numba's, or pcopt.fem.lazy's stand-in for it
         self.name = f"{dispatcher.py_func.__module__.rsplit('.', 1)[-1]}.{dispatcher.py_func.__name__}"
         self.__doc__ = dispatcher.py_func.__doc__
         self.__wrapped__ = dispatcher.py_func
         ENTRIES[self.name] = self
+
+    @property
+    def dispatcher(self):
+        """numba's dispatcher (imports numba)."""
+        return real(self._dispatcher)
 
     @property
     def _numba_type_(self):
@@ -67,6 +74,8 @@ class Kernel:
         return self.dispatcher(*args)
 
     def __getattr__(self, name):
+        if name.startswith("__") or name == "_dispatcher":
+            raise AttributeError(name)
         return getattr(self.dispatcher, name)
 
     def __repr__(self) -> str:
@@ -159,12 +168,21 @@ def _processor() -> str:
     return f"{platform.machine()} {platform.processor()} {flags.strip()}"
 
 
+def _numba_version() -> str:
+    """Where numba is installed and its version file's size and time (without importing numba)."""
+    spec = importlib.util.find_spec("numba")
+    if spec is None or spec.origin is None:
+        return "no numba"
+    folder = Path(spec.origin).parent
+    stamps = [(p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in (folder / "__init__.py", folder / "_version.py")
+              if p.is_file()]
+    return f"{folder} {stamps}"
+
+
 def key() -> str:
     """sha256 of what the compiled code depends on: every kernel source file, the versions of
     numba, numpy and Python, the processor and this cache's format."""
-    import numba
-
-    digest = hashlib.sha256(f"{FORMAT} {numba.__version__} {np.__version__} {sys.version} {_processor()}".encode())
+    digest = hashlib.sha256(f"{FORMAT} {_numba_version()} {np.__version__} {sys.version} {_processor()}".encode())
     for path in sorted(HERE.glob("*.py")):
         digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()

@@ -7,7 +7,7 @@ substitutions whose rows keep their last values in registers).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .lazy import njit
 
 from .aot import entry
 from .bundles import StepOperator

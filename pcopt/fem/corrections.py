@@ -15,7 +15,7 @@ from the solution until they no longer change.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .lazy import njit
 
 from .heads import head_push
 from .links import link_rows, list_links, update_links

@@ -21,7 +21,7 @@ added (:func:`_add_corrections`), the Newmark update, the pantographs' updates, 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .lazy import njit
 
 from . import band, phases
 from .aot import entry

@@ -9,7 +9,7 @@ stage order, then wire by wire: with one head and one wire, pair c is pantograph
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .lazy import njit
 
 
 def contact_pairs(heads: tuple[int, ...], wires: tuple[int | None, ...], n_pantographs: int,

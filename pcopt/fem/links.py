@@ -12,7 +12,7 @@ Corrections).
 """
 from __future__ import annotations
 
-from numba import njit
+from .lazy import njit
 
 from .heads import head_force
 

@@ -6,10 +6,7 @@ counters are compiled away (``clock is None`` is decided at compile time).
 """
 from __future__ import annotations
 
-from llvmlite import ir
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from .lazy import later, njit
 
 PHASES = ("linear predictor (M p + C q, banded solve)", "pantograph predictors",
           "contact point, gap and response", "contact responses of a new element", "dropper stretch",
@@ -18,14 +15,25 @@ SOLVE, PANTOGRAPH_PREDICTOR, CONTACT, NEW_ELEMENT, DROPPERS, ACTIVE_SET, CORRECT
     PANTOGRAPH_UPDATE, RECORDING = range(len(PHASES))
 
 
-@intrinsic
-def _cycles(typingctx):
-    """The processor's time-stamp counter (llvm.readcyclecounter)."""
-    def codegen(context, builder, signature, args):
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.IntType(64), []),
-                                            "llvm.readcyclecounter")
-        return builder.call(fn, [])
-    return types.int64(), codegen
+def _make_cycles():
+    """The intrinsic reading the processor's time-stamp counter (llvm.readcyclecounter)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _cycles(typingctx):
+        def codegen(context, builder, signature, args):
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.IntType(64), []),
+                                                "llvm.readcyclecounter")
+            return builder.call(fn, [])
+        return types.int64(), codegen
+
+    return _cycles
+
+
+_cycles = later(_make_cycles)
 
 
 @njit(cache=True)
