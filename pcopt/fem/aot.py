@@ -34,6 +34,7 @@ from .lazy import real
 SWITCH_ENV = "PCOPT_AOT"  # "0": never load the compiled module (numba's JIT only)
 DIR_ENV = "PCOPT_AOT_DIR"
 FORMAT = 1  # of the cache files; bump when their layout changes
+KEEP = 8  # assumption: modules of other source versions kept in the cache folder (other checkouts, branches)
 BUILD_TIMEOUT_S = 1800.0  # assumption: a build on a loaded 2-core machine takes a few minutes at most
 HERE = Path(__file__).resolve().parent
 
@@ -253,7 +254,9 @@ def build(directory: Path | None = None, *, entries: tuple[str, ...] | None = No
     file, so that later runs do not try again for these sources)."""
     directory = cache_dir() if directory is None else Path(directory)
     reason = _build(directory, entries, timeout)
-    if reason is not None:
+    if reason is None:
+        _prune(directory)
+    else:
         try:
             directory.mkdir(parents=True, exist_ok=True)
             paths(directory)[1].with_suffix(".failed").write_text(reason + "\n")
@@ -261,6 +264,17 @@ def build(directory: Path | None = None, *, entries: tuple[str, ...] | None = No
             pass
     reset()
     return reason
+
+
+def _prune(directory: Path) -> None:
+    """Remove all but the :data:`KEEP` newest modules (and their files) from the cache folder."""
+    tables = sorted(directory.glob("pcopt_kernels_*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
+    for table in tables[KEEP:]:
+        for path in directory.glob(table.stem + ".*"):
+            try:
+                path.unlink()
+            except OSError:
+                pass
 
 
 def _build(directory: Path, entries: tuple[str, ...] | None, timeout: float) -> str | None:
