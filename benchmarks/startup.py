@@ -54,6 +54,31 @@ for _ in range(int(sys.argv[1])):
         times[name].append((wall, time.process_time() - cpu))
 print(json.dumps({k: [statistics.median(w for w, _ in v), statistics.median(c for _, c in v)] for k, v in times.items()}))
 """
+STAGES = """import json, sys, time
+cpu = time.process_time()
+out = {}
+def mark(name):
+    global cpu
+    now = time.process_time()
+    out[name] = now - cpu
+    cpu = now
+import numpy; mark("numpy")
+import pcopt.cli.simulate, pcopt.simulator; mark("pcopt's modules (CLI, models, simulator)")
+from pcopt.fem import aot
+assert aot.available() == (sys.argv[1] == "1"); mark("ahead-of-time module: key and load")
+if sys.argv[1] == "0":
+    from pcopt.fem import band
+    band.cholesky(numpy.array([[4.0, 4.0], [1.0, 0.0]])); mark("numba import + its start on the first cached kernel")
+import scipy.linalg; mark("scipy.linalg")
+import scipy.stats; mark("scipy.stats (imported by scipy.signal)")
+import scipy.signal; mark("scipy.signal, the rest")
+from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
+from pcopt.simulator import simulate
+args = builtin_catenary("en50318-2002"), builtin_pantograph("en50318-2002"), Scenario.at_kmh(300.0)
+simulate(*args); mark("first run (loads the remaining kernels when JIT)")
+simulate(*args); mark("second run")
+print(json.dumps(out))
+"""
 IMPORTED = ("import sys\nfrom pcopt.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
             "print('HEAVY:', *[m for m in {heavy!r} if m in sys.modules])")
 
@@ -120,6 +145,10 @@ def main() -> None:
                  else " (its wall_s includes loading the kernels)"))
     print(f"CPU time of importing scipy.signal after numpy (the run's filter needs it): "
           f"{statistics.median(scipy_signal):.3f} s")
+    for switch, label in (("1", "AOT"), ("0", "JIT")):
+        runs = [json.loads(timed(["-c", STAGES, switch], ROOT, {"PCOPT_AOT": switch})[2]) for _ in range(args.repeats)]
+        print(f"where a fresh simulate's CPU time goes ({label}), median of {args.repeats}: "
+              + "; ".join(f"{k} {statistics.median(r[k] for r in runs):.3f} s" for k in runs[0]))
     warm = json.loads(timed(["-c", WARM, str(args.repeats)], ROOT)[2])
     print(f"warm runs in one process, EN 50318 at 300 km/h, alternating, median of {args.repeats}: "
           + "; ".join(f"{k} wall_s {w:.3f} s, CPU {c:.3f} s" for k, (w, c) in warm.items())
