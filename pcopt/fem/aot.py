@@ -35,7 +35,7 @@ SWITCH_ENV = "PCOPT_AOT"  # "0": never load the compiled module (numba's JIT onl
 DIR_ENV = "PCOPT_AOT_DIR"
 FORMAT = 1  # of the cache files; bump when their layout changes
 KEEP = 8  # assumption: modules of other source versions kept in the cache folder (other checkouts, branches)
-BUILD_TIMEOUT_S = 1800.0  # assumption: a build on a loaded 2-core machine takes a few minutes at most
+BUILD_TIMEOUT_S = 900.0  # assumption: a build takes 20 s quiet, under 2 min on a loaded 2-core machine
 HERE = Path(__file__).resolve().parent
 
 ENTRIES: dict[str, "Kernel"] = {}  # "module.function" (within pcopt.fem) -> its kernel
@@ -343,6 +343,8 @@ def _compile_into(directory: Path, wanted: tuple[str, ...]) -> None:
     codegen.AOTCPUCodegen._customize_tm_features = lambda self: self._get_host_cpu_features()
     k = key()
     so, table = paths(directory, k)
+    os.environ[SWITCH_ENV] = "0"  # the probe run goes through numba's dispatchers (their overloads give the return types)
+    reset()
     signatures = _probe_signatures()
     directory.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=directory))
