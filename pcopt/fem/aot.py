@@ -64,7 +64,9 @@ class Kernel:
 
         return types.Dispatcher(self.dispatcher)
 
-    def __call__(self, *args):
+    def __call__(self, *args, **kwargs):
+        if kwargs:  # the compiled functions take their arguments by position
+            return self.dispatcher(*args, **kwargs)
         if _RECORDING is not None:  # the build's probe run
             from numba import typeof
 
