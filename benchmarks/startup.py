@@ -36,23 +36,35 @@ CASES = {"pcopt --help": (["-m", "pcopt", "--help"], {}),
          "simulate ... PCOPT_AOT=0 (JIT)": (SIMULATE, {"PCOPT_AOT": "0"})}
 BASELINE = ["-c", "pass"]
 WARM = """import json, statistics, sys, time
+import pcopt.simulator as S
 from pcopt.fem import aot
 from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
-from pcopt.simulator import simulate
 args = builtin_catenary("en50318-2002"), builtin_pantograph("en50318-2002"), Scenario.at_kmh(300.0)
 compiled = aot.load()
 assert compiled, "no ahead-of-time module built for these sources"
-times = {"AOT": [], "JIT": []}
+plain, caught = S.integrate, {}
+def catch(*kernel_args):
+    caught["args"] = kernel_args
+    return plain(*kernel_args)
+S.integrate = catch
 for name in ("JIT", "AOT"):  # load the JIT cache and the module once, untimed
     aot.reset(compiled if name == "AOT" else {})
-    simulate(*args)
-for _ in range(int(sys.argv[1])):
-    for name in times:
+    S.simulate(*args)
+S.integrate = plain
+cat, scheme, drop, pans, state, out, n_steps = caught["args"]
+kernels = {"AOT": compiled["dynamics.integrate"][0].function, "JIT": S.integrate.dispatcher}
+times = {k: {"run": [], "integrate": []} for k in kernels}
+for i in range(int(sys.argv[1])):
+    for name in (("AOT", "JIT") if i % 2 else ("JIT", "AOT")):
         aot.reset(compiled if name == "AOT" else {})
         cpu = time.process_time()
-        wall = simulate(*args).wall_s
-        times[name].append((wall, time.process_time() - cpu))
-print(json.dumps({k: [statistics.median(w for w, _ in v), statistics.median(c for _, c in v)] for k, v in times.items()}))
+        S.simulate(*args)
+        times[name]["run"].append(time.process_time() - cpu)
+        fresh = [b._replace(**{f: getattr(b, f).copy() for f in b._fields}) for b in (state, out)]
+        cpu = time.process_time()
+        kernels[name](cat, scheme, drop, pans, *fresh, n_steps)
+        times[name]["integrate"].append(time.process_time() - cpu)
+print(json.dumps({k: {part: statistics.median(v) for part, v in t.items()} for k, t in times.items()}))
 """
 STAGES = """import json, sys, time
 cpu = time.process_time()
@@ -149,10 +161,11 @@ def main() -> None:
         runs = [json.loads(timed(["-c", STAGES, switch], ROOT, {"PCOPT_AOT": switch})[2]) for _ in range(args.repeats)]
         print(f"where a fresh simulate's CPU time goes ({label}), median of {args.repeats}: "
               + "; ".join(f"{k} {statistics.median(r[k] for r in runs):.3f} s" for k in runs[0]))
-    warm = json.loads(timed(["-c", WARM, str(args.repeats)], ROOT)[2])
-    print(f"warm runs in one process, EN 50318 at 300 km/h, alternating, median of {args.repeats}: "
-          + "; ".join(f"{k} wall_s {w:.3f} s, CPU {c:.3f} s" for k, (w, c) in warm.items())
-          + f"; AOT/JIT CPU ratio {warm['AOT'][1] / warm['JIT'][1]:.3f}")
+    warm = json.loads(timed(["-c", WARM, str(max(args.repeats, 9))], ROOT)[2])
+    print(f"warm, in one process, EN 50318 at 300 km/h, AOT and JIT alternating, median CPU s of "
+          f"{max(args.repeats, 9)}: whole run AOT {warm['AOT']['run']:.3f}, JIT {warm['JIT']['run']:.3f} "
+          f"(ratio {warm['AOT']['run'] / warm['JIT']['run']:.3f}); integrate alone AOT {warm['AOT']['integrate']:.3f}, "
+          f"JIT {warm['JIT']['integrate']:.3f} (ratio {warm['AOT']['integrate'] / warm['JIT']['integrate']:.3f})")
     for label, root in roots.items():
         print(f"{label:<9}heavy modules imported by pcopt --help: {' '.join(heavy_imports(['--help'], root)) or 'none'}")
 
