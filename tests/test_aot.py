@@ -32,6 +32,10 @@ def aot_on(monkeypatch, tmp_path):
     aot.reset()
 
 
+needs_toolchain = pytest.mark.skipif(aot.missing_toolchain() is not None,
+                                     reason=f"cannot build here: {aot.missing_toolchain()}")
+
+
 def _spd_band(n: int, bw: int, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     ab = rng.uniform(-1.0, 1.0, (bw + 1, n))
@@ -113,6 +117,7 @@ def test_the_key_follows_the_kernel_sources(monkeypatch, tmp_path):
     assert aot.key() != before
 
 
+@needs_toolchain
 def test_compiled_band_kernels_equal_the_jit(aot_on):
     """A real build (two small kernels, so that it is cheap): same factor and solve as the JIT,
     bit for bit; the dispatchers are not asked."""
@@ -134,6 +139,7 @@ def test_compiled_band_kernels_equal_the_jit(aot_on):
 
 
 @pytest.mark.slow
+@needs_toolchain
 def test_a_run_with_the_compiled_kernels_equals_the_jit_run(tmp_path):
     """The whole build, then a short EN 50318 run in fresh processes with PCOPT_AOT on and off:
     the same contact-force history to 1e-9, and the compiled run asks numba's dispatchers nothing

@@ -279,12 +279,20 @@ def _prune(directory: Path) -> None:
                 pass
 
 
-def _build(directory: Path, entries: tuple[str, ...] | None, timeout: float) -> str | None:
+def missing_toolchain() -> str | None:
+    """Why this machine cannot build the module (no C compiler, no setuptools), or None."""
     compiler = sysconfig.get_config_var("CC") or "cc"
     if shutil.which(compiler.split()[0]) is None:
         return f"no C compiler ({compiler.split()[0]!r} is not on PATH)"
     if importlib.util.find_spec("setuptools") is None:
         return "numba.pycc needs setuptools, which is not installed"
+    return None
+
+
+def _build(directory: Path, entries: tuple[str, ...] | None, timeout: float) -> str | None:
+    missing = missing_toolchain()
+    if missing is not None:
+        return missing
     root = HERE.parent.parent  # the folder pcopt is imported from, for the subprocess
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), *filter(None, [os.environ.get("PYTHONPATH")])]))
     command = [sys.executable, "-m", "pcopt.fem.aot", str(directory), *(entries or ())]
