@@ -77,6 +77,16 @@ class Surrogates:
         mean, std = self.constraint.predict(u)
         return F, np.maximum(mean - kappa * std, 0.0)
 
+    def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Objective means and stds (n, m) at ``u`` and the standardised feasibility margin
+        -mean / std of the aggregated constraint (n,), +inf without a constraint GP."""
+        moments = [m.predict(u) for m in self.objectives]
+        mean, std = np.column_stack([a for a, _ in moments]), np.column_stack([b for _, b in moments])
+        if self.constraint is None:
+            return mean, std, np.full(len(u), np.inf)
+        c_mean, c_std = self.constraint.predict(u)
+        return mean, std, -c_mean / np.maximum(c_std, 1e-12)
+
     def violation(self, G: np.ndarray) -> np.ndarray:
         """The true aggregated violation of constraint rows (in the surrogate's scaled units)."""
         c = aggregate(G, self.scales)

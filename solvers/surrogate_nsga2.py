@@ -34,12 +34,19 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from pymoo.core.population import Population
+
 from pcopt.driver import Option
+from pcopt.errors import InputError
+from pcopt.pareto import non_dominated
 from pcopt.problem import Status
 
+from . import _improvement
 from ._common import UnitCube
 from ._screening import Surrogates, choose
 from .nsga2 import NSGA2Driver
+
+SCREENINGS = ("improvement", "rank")
 
 _OWN_DEFAULTS = {  # the NSGA-II options whose default or meaning differ here
     "n_gen": Option(name="n_gen", type=int, default=16, low=1, high=1_000_000, doc="generations, the first included"),
@@ -60,9 +67,21 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         Option(name="fit_points", type=int, default=120, low=4, high=1_000_000,
                doc="latest designs the hyperparameters are fitted on (all designs condition the GPs)"),
         Option(name="gp_max_iter", type=int, default=50, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
+        Option(name="screening", type=str, default="improvement",
+               doc="improvement: hypervolume improvement of the optimistic prediction x probability of "
+                   "feasibility; rank: NSGA-II's survival rank of the optimistic prediction"),
+        Option(name="local_share", type=float, default=0.0, low=0.0, high=0.95,
+               doc="share of the candidates made by perturbing the feasible front's designs"),
+        Option(name="local_scale", type=float, default=0.05, low=1e-4, high=1.0,
+               doc="standard deviation of those perturbations, unit-cube lengths"),
+        Option(name="local_rate", type=float, default=1.0, low=0.0, high=1.0,
+               doc="probability that a perturbation moves each variable (at least one moves)"),
     )
 
     def _setup(self) -> None:
+        if self.settings["screening"] not in SCREENINGS:
+            raise InputError(field="driver.screening",
+                             reason=f"must be one of {list(SCREENINGS)} (got {self.settings['screening']!r})")
         super()._setup()
         problem = self.problem
         self.cube = UnitCube(problem)
@@ -76,26 +95,63 @@ class SurrogateNSGA2Driver(NSGA2Driver):
     def _default_offsprings(self) -> int:
         return max(1, self.settings["pop_size"] // 2)
 
-    def _mated_offsprings(self) -> int:
+    def _pool_size(self) -> int:
         return self.settings["candidates"] * self.n_offsprings
+
+    def _local_count(self) -> int:
+        return int(round(self.settings["local_share"] * self._pool_size()))
+
+    def _mated_offsprings(self) -> int:
+        return max(1, self._pool_size() - self._local_count())
 
     def _chosen_offspring(self, offspring):
         return self._screen(offspring)
 
     def _screen(self, offspring):
         """The ``n_offsprings`` most promising new offspring (all new ones if the GPs lack data)."""
+        if self._local_count():
+            offspring = Population.merge(offspring, Population.new(X=self._local_candidates()))
         X = offspring.get("X")
-        new = [i for i, x in enumerate(X) if tuple(x) not in self.seen]
+        new, keys = [], set()
+        for i, x in enumerate(X):
+            if tuple(x) not in self.seen and tuple(x) not in keys:
+                new.append(i)
+                keys.add(tuple(x))
         offspring = offspring[new]
         if len(offspring) <= self.n_offsprings or len(self.data["u"]) < 2:
             return offspring[:self.n_offsprings]
         surrogates = self._surrogates()
+        if self.settings["screening"] == "improvement":
+            with threadpool_limits(1):
+                mean, std, pof_z = surrogates.predict(self.cube.to_u(offspring.get("X")))
+            F_feasible = self.data["F"][np.all(self.data["G"] <= 0.0, axis=1)]
+            return offspring[_improvement.choose(F_feasible, mean - self.settings["kappa"] * std, mean, pof_z,
+                                                 self.n_offsprings)]
         with threadpool_limits(1):
             F_cand, v_cand = surrogates.optimistic(self.cube.to_u(offspring.get("X")), self.settings["kappa"])
         pop = self.algorithm.pop
         F_pop, G_pop = pop.get("F"), pop.get("G") if self.problem.constraints else np.zeros((len(pop), 0))
         v_pop = surrogates.violation(G_pop) if self.problem.constraints else np.zeros(len(pop))
         return offspring[choose(F_pop, v_pop, F_cand, v_cand, self.n_offsprings)]
+
+    def _local_candidates(self) -> np.ndarray:
+        """Snapped Gaussian perturbations (``local_scale`` in the unit cube) of the feasible
+        non-dominated designs told (of the population's best by survival when none is
+        feasible), drawn from a generator of the seed and the generation (restores exactly)."""
+        u, F = self.data["u"], self.data["F"]
+        feasible = np.all(self.data["G"] <= 0.0, axis=1)
+        if feasible.any():
+            parents = u[feasible][non_dominated(F[feasible])]
+        else:
+            parents = self.cube.to_u(self.algorithm.pop.get("X")[:max(1, len(self.algorithm.pop) // 4)])
+        rng = np.random.default_rng([self.seed, self.generations_told])
+        count = self._local_count()
+        base = parents[rng.integers(len(parents), size=count)]
+        step = rng.normal(0.0, self.settings["local_scale"], size=base.shape)
+        mask = rng.uniform(size=base.shape) < self.settings["local_rate"]
+        mask[np.arange(count), rng.integers(base.shape[1], size=count)] = True
+        moved = self.cube.to_x(np.clip(base + step * mask, 0.0, 1.0))
+        return np.array([self.problem.snap(x) for x in moved], dtype=float).reshape(count, self.problem.n_var)
 
     def _surrogates(self) -> Surrogates:
         """The GPs of the data told: hyperparameters refitted once the data grew enough."""

@@ -11,6 +11,7 @@ from pcopt.driver import make_driver
 from pcopt.errors import InputError
 from pcopt.evaluator import Evaluator
 from pcopt.problem import make_problem
+from pcopt.solvers import _improvement
 from pcopt.solvers._screening import aggregate, choose, constraint_scales, survival_order
 from pcopt.store import MemoryStore
 
@@ -69,6 +70,7 @@ def test_aggregated_constraint_uses_only_violated_constraints_in_their_spread():
 
 
 def test_each_generation_simulates_the_best_share_of_its_candidates(monkeypatch):
+    """screening = "rank", no local candidates: the pre-improvement driver."""
     problem = make_problem("bnh")
     pools = []
 
@@ -77,10 +79,97 @@ def test_each_generation_simulates_the_best_share_of_its_candidates(monkeypatch)
         return choose(F_pop, v_pop, F_cand, v_cand, n)
 
     monkeypatch.setattr(surrogate_module, "choose", spy)
-    driver = make_driver("surrogate_nsga2", problem, {"pop_size": 8, "n_offsprings": 4, "candidates": 5, "n_gen": 4})
+    driver = make_driver("surrogate_nsga2", problem, {"pop_size": 8, "n_offsprings": 4, "candidates": 5, "n_gen": 4,
+                                                      "screening": "rank", "local_share": 0.0})
     sizes = [len(b) for b in run(driver, Evaluator(problem, MemoryStore()))]
     assert sizes == [8, 4, 4, 4]
     assert pools == [(8, 20, 4)] * 3  # 5 x 4 candidates scored against the population of 8, 4 simulated
+
+
+def test_improvement_screening_scores_mated_and_local_candidates_against_all_feasible_data(monkeypatch):
+    """5 x 4 candidates per generation, half of them perturbations of the feasible front told;
+    the feasible objectives of every told design are the front the candidates must improve."""
+    problem = make_problem("bnh")
+    pools, original = [], _improvement.choose
+
+    def spy(F_feasible, lcb, mean, pof_z, n):
+        pools.append((len(F_feasible), len(lcb), n))
+        return original(F_feasible, lcb, mean, pof_z, n)
+
+    monkeypatch.setattr(_improvement, "choose", spy)
+    driver = make_driver("surrogate_nsga2", problem, {"pop_size": 8, "n_offsprings": 4, "candidates": 5, "n_gen": 4,
+                                                      "screening": "improvement", "local_share": 0.5})
+    evaluator = Evaluator(problem, MemoryStore())
+    told, feasible = 0, []
+    while not driver.done:
+        designs = driver.ask()
+        if driver.generations_told:
+            assert pools[-1][0] == sum(feasible) and pools[-1][2] == 4
+            assert pools[-1][1] > 10  # 10 mated + 10 local, less repeats
+        evaluations = evaluator.evaluate_batch(designs)
+        feasible += [e.feasible for e in evaluations]
+        driver.tell(designs, evaluations)
+        told += len(designs)
+    assert told == 8 + 3 * 4 and len(pools) == 3
+
+
+def test_local_candidates_perturb_the_feasible_front_and_repeat_for_a_seed():
+    problem = make_problem("zdt1", {"n_var": 8})
+    settings = {"pop_size": 10, "n_offsprings": 5, "candidates": 4, "n_gen": 3, "local_share": 1.0 - 1e-9,
+                "local_scale": 0.02, "local_rate": 0.25, "seed": 3}
+    with pytest.raises(InputError, match=r"driver\.local_share: must be <= 0\.95"):
+        make_driver("surrogate_nsga2", problem, settings)
+    settings["local_share"] = 0.5
+    driver = make_driver("surrogate_nsga2", problem, settings)
+    evaluator = Evaluator(problem, MemoryStore())
+    designs = driver.ask()
+    driver.tell(designs, evaluator.evaluate_batch(designs))
+    local = driver._local_candidates()
+    assert local.shape == (10, 8) and driver._mated_offsprings() == 10
+    assert all(problem.snap(x) == tuple(x) for x in local)
+    assert np.all(local >= problem.lower) and np.all(local <= problem.upper)
+    u_front = driver.data["u"][_front(driver.data["F"])]
+    distance = np.min(np.abs(driver.cube.to_u(local)[:, None, :] - u_front[None, :, :]).max(axis=2), axis=1)
+    assert np.all(distance < 0.15)  # within ~7 standard deviations of a front design in every variable
+    moved = np.min(np.sum(~np.isclose(driver.cube.to_u(local)[:, None, :], u_front[None, :, :], atol=1e-9), axis=2), axis=1)
+    assert np.all(moved >= 1) and np.median(moved) < 6  # about a quarter of the 8 variables move
+    assert np.array_equal(local, driver._local_candidates())  # the seed and the generation fix them
+
+
+def _front(F):
+    from pcopt.pareto import non_dominated
+
+    return non_dominated(F)
+
+
+def test_hypervolume_improvement_matches_pymoo():
+    rng = np.random.default_rng(0)
+    front = rng.uniform(size=(12, 2))
+    front = front[_front(front)]
+    points = rng.uniform(-0.2, 1.2, size=(40, 2))
+    ref = np.array([1.1, 1.1])
+    expected = [HV(ref_point=ref)(np.vstack([front, p])) - HV(ref_point=ref)(front) for p in points]
+    assert np.allclose(_improvement.hypervolume_improvement(front, points, ref), expected, atol=1e-12)
+    assert np.all(_improvement.hypervolume_improvement(front, front, ref) < 1e-12)
+    front3, points3 = rng.uniform(size=(10, 3)), rng.uniform(size=(5, 3))
+    ref3 = np.full(3, 1.1)
+    expected3 = [HV(ref_point=ref3)(np.vstack([front3, p])) - HV(ref_point=ref3)(front3) for p in points3]
+    assert np.allclose(_improvement.hypervolume_improvement(front3, points3, ref3), expected3, atol=0.02)
+    one = _improvement.hypervolume_improvement(np.array([[0.5], [0.7]]), np.array([[0.2], [0.6]]), np.array([1.1]))
+    assert np.allclose(one, [0.3, 0.0])
+
+
+def test_improvement_choice_weighs_feasibility_and_spreads_along_the_front():
+    F_feasible = np.array([[0.0, 1.0], [1.0, 0.0], [0.5, 0.5]])
+    lcb = np.array([[0.3, 0.3], [0.31, 0.31], [0.2, 0.2], [0.8, 0.1], [2.0, 2.0]])
+    z = np.array([3.0, 3.0, -3.0, 3.0, 3.0])  # the third would add most, but is likely infeasible
+    assert _improvement.choose(F_feasible, lcb, lcb, z, 1) == [0]
+    # the first pick's prediction joins the front: its twin (1) now adds little, the far one (3) more
+    assert _improvement.choose(F_feasible, lcb, lcb, z, 2) == [0, 3]
+    # without improvement: the feasible-looking candidate nearest the front before the rest
+    assert _improvement.choose(F_feasible, lcb, lcb, z, 5)[-1] == 4
+    # nothing feasible yet: by the probability of feasibility
+    assert _improvement.choose(np.empty((0, 2)), lcb, lcb, np.array([0.0, 1.0, -1.0, 2.0, 0.5]), 3) == [3, 1, 4]
 
 
 def test_hyperparameters_are_refitted_as_the_data_grows():
@@ -128,3 +217,5 @@ def test_options_are_validated_at_once():
         make_driver("surrogate_nsga2", problem, {"candidates": 0})
     with pytest.raises(InputError, match=r"driver\.kappa: must be float"):
         make_driver("surrogate_nsga2", problem, {"kappa": "high"})
+    with pytest.raises(InputError, match=r"driver\.screening: must be one of \['improvement', 'rank'\]"):
+        make_driver("surrogate_nsga2", problem, {"screening": "best"})

@@ -1,0 +1,94 @@
+"""Improvement screening of the surrogate-assisted NSGA-II: which candidates the GPs predict to
+add most to the feasible front (pure functions of their inputs).
+
+Objectives are normalised by the feasible non-dominated front of the data, (f - ideal) / scale
+with ideal and scale its minimum and range, so the front fills [0, 1] in every objective; the
+hypervolume reference lies at ``REFERENCE`` in every normalised objective (beyond the front's
+worst values, so its ends can still be extended).
+
+- :func:`hypervolume_improvement`: the hypervolume a point adds to a front, exact for one and
+  two objectives (the staircase of the front clipped to the point's box), estimated from fixed
+  uniform samples of the box for three or more.
+- :func:`choose`: candidates picked one at a time by improvement of their optimistic
+  prediction times their probability of feasibility; each pick's predicted mean joins the
+  front, so the next picks must improve on it (spread along the front). Candidates without
+  improvement come after, by how far they are from the front (additive epsilon), those
+  predicted feasible first. With no feasible design yet: by the probability of feasibility.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pcopt.pareto import non_dominated
+
+REFERENCE = 1.1  # normalised hypervolume reference in every objective (*assumption*, the usual 10 % margin)
+MC_SAMPLES = 4096  # uniform samples of the box for three or more objectives
+
+
+def normalisation(front: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ideal point and scale of (f - ideal) / scale: the front's minimum and range (1 where flat)."""
+    ideal = front.min(axis=0)
+    spread = front.max(axis=0) - ideal
+    return ideal, np.where(spread > 0, spread, np.maximum(np.abs(ideal), 1.0))
+
+
+def _hv2(front: np.ndarray, points: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Per point y: the volume of the box [y, ref] not dominated by ``front`` (two objectives)."""
+    front = front[np.argsort(front[:, 0], kind="stable")]
+    # the front's staircase clipped to each point's box: f1 ascending, f2 non-increasing after the clip
+    q1 = np.minimum(np.maximum(front[None, :, 0], points[:, None, 0]), ref[0])
+    q2 = np.minimum(np.maximum(np.minimum.accumulate(front[:, 1])[None, :], points[:, None, 1]), ref[1])
+    widths = np.diff(np.concatenate([q1, np.full((len(points), 1), ref[0])], axis=1), axis=1)
+    covered = np.sum(widths * (ref[1] - q2), axis=1)
+    box = np.prod(np.maximum(ref - points, 0.0), axis=1)
+    return np.maximum(box - covered, 0.0)
+
+
+def hypervolume_improvement(front: np.ndarray, points: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """The hypervolume each point (row) adds to ``front`` (rows, minimised) up to ``ref``."""
+    m = front.shape[1]
+    if m == 1:
+        return np.maximum(np.minimum(front[:, 0].min(), ref[0]) - points[:, 0], 0.0)
+    if m == 2:
+        return _hv2(front, points, ref)
+    low = np.minimum(front.min(axis=0), points.min(axis=0))
+    samples = low + np.random.default_rng(0).uniform(size=(MC_SAMPLES, m)) * (ref - low)
+    free = ~np.any(np.all(front[:, None, :] <= samples[None, :, :], axis=2), axis=0)  # not dominated by the front
+    gained = np.all(points[:, None, :] <= samples[None, free, :], axis=2)
+    return gained.sum(axis=1) * (np.prod(ref - low) / MC_SAMPLES)
+
+
+def epsilon_distance(front: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Per point: the smallest shift, equal in every objective, that makes it non-dominated
+    by ``front`` (0 for a point the front does not dominate)."""
+    return np.maximum(np.min(np.max(points[:, None, :] - front[None, :, :], axis=2), axis=1), 0.0)
+
+
+def choose(F_feasible: np.ndarray, lcb: np.ndarray, mean: np.ndarray, pof_z: np.ndarray, n: int) -> list[int]:
+    """Indices of ``n`` candidates. ``F_feasible``: objectives of the feasible designs told
+    (may be empty); ``lcb``, ``mean``: predicted optimistic bounds and means (rows);
+    ``pof_z``: standardised feasibility margin, probability of feasibility Phi(pof_z)
+    (+inf without constraints)."""
+    from scipy.special import ndtr
+
+    if len(F_feasible) == 0:
+        return [int(i) for i in np.argsort(-pof_z, kind="stable")[:n]]
+    front = F_feasible[non_dominated(F_feasible)]
+    ideal, scale = normalisation(front)
+    front, lcb, mean = ((a - ideal) / scale for a in (front, lcb, mean))
+    ref = np.full(front.shape[1], REFERENCE)
+    pof = ndtr(pof_z)
+    chosen: list[int] = []
+    remaining = np.arange(len(lcb))
+    while len(remaining) and len(chosen) < n:
+        score = pof[remaining] * hypervolume_improvement(front, lcb[remaining], ref)
+        if score.max() > 0:
+            best = int(np.argmax(score))
+        else:
+            best = int(np.lexsort((epsilon_distance(front, lcb[remaining]), pof[remaining] < 0.5))[0])
+        pick = int(remaining[best])
+        chosen.append(pick)
+        remaining = np.delete(remaining, best)
+        if pof[pick] >= 0.5:  # believed feasible: the next picks must improve on its prediction
+            front = np.vstack([front, mean[pick]])
+    return chosen
