@@ -25,11 +25,14 @@ REFERENCE = 1.1  # normalised hypervolume reference in every objective (*assumpt
 MC_SAMPLES = 4096  # uniform samples of the box for three or more objectives
 
 
-def normalisation(front: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Ideal point and scale of (f - ideal) / scale: the front's minimum and range (1 where flat)."""
+def normalisation(front: np.ndarray, spread_of: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ideal point, scale and reference of (f - ideal) / scale: the front's minimum, the range
+    of ``spread_of`` (the front itself or all feasible data; 1 where flat) and the front's
+    worst values plus ``REFERENCE - 1`` scales."""
     ideal = front.min(axis=0)
-    spread = front.max(axis=0) - ideal
-    return ideal, np.where(spread > 0, spread, np.maximum(np.abs(ideal), 1.0))
+    spread = spread_of.max(axis=0) - spread_of.min(axis=0)
+    scale = np.where(spread > 0, spread, np.maximum(np.abs(ideal), 1.0))
+    return ideal, scale, (front.max(axis=0) - ideal) / scale + (REFERENCE - 1.0)
 
 
 def _hv2(front: np.ndarray, points: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -64,20 +67,18 @@ def epsilon_distance(front: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.maximum(np.min(np.max(points[:, None, :] - front[None, :, :], axis=2), axis=1), 0.0)
 
 
-def choose(F_feasible: np.ndarray, lcb: np.ndarray, mean: np.ndarray, pof_z: np.ndarray, n: int) -> list[int]:
+def choose(F_feasible: np.ndarray, lcb: np.ndarray, mean: np.ndarray, log_pof: np.ndarray, n: int,
+           scale: str = "front") -> list[int]:
     """Indices of ``n`` candidates. ``F_feasible``: objectives of the feasible designs told
     (may be empty); ``lcb``, ``mean``: predicted optimistic bounds and means (rows);
-    ``pof_z``: standardised feasibility margin, probability of feasibility Phi(pof_z)
-    (+inf without constraints)."""
-    from scipy.special import ndtr
-
+    ``log_pof``: log probability of feasibility (0 without constraints). ``scale``: objectives scaled by the range of the "front" or
+    of all feasible "data"."""
     if len(F_feasible) == 0:
-        return [int(i) for i in np.argsort(-pof_z, kind="stable")[:n]]
+        return [int(i) for i in np.argsort(-log_pof, kind="stable")[:n]]
     front = F_feasible[non_dominated(F_feasible)]
-    ideal, scale = normalisation(front)
-    front, lcb, mean = ((a - ideal) / scale for a in (front, lcb, mean))
-    ref = np.full(front.shape[1], REFERENCE)
-    pof = ndtr(pof_z)
+    ideal, spread, ref = normalisation(front, front if scale == "front" else F_feasible)
+    front, lcb, mean = ((a - ideal) / spread for a in (front, lcb, mean))
+    pof = np.exp(log_pof)
     chosen: list[int] = []
     remaining = np.arange(len(lcb))
     while len(remaining) and len(chosen) < n:

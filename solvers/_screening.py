@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+from scipy.special import log_ndtr
 
 from . import _gp
 
@@ -46,15 +47,21 @@ class Surrogates:
     constraint: _gp.FittedGP | None
     scales: np.ndarray
     n_data: int  # designs the GPs are conditioned on
+    separate: tuple[_gp.FittedGP, ...] = ()  # with ``separate``: one GP per constraint ever violated
 
     @classmethod
     def fit(cls, u: np.ndarray, F: np.ndarray, G: np.ndarray, *, thetas: list | None,
-            fit_points: int, max_iter: int) -> "Surrogates":
+            fit_points: int, max_iter: int, separate: bool = False) -> "Surrogates":
         """GPs of the successful data ``(u, F, G)``. ``thetas``: the log hyperparameters to keep
-        (conditioning only), or None to fit them on the ``fit_points`` latest designs."""
+        (conditioning only), or None to fit them on the ``fit_points`` latest designs.
+        ``separate``: one GP per constraint ever violated instead of the aggregate."""
         scales = constraint_scales(G)
-        c = aggregate(G, scales)
-        targets = [F[:, i] for i in range(F.shape[1])] + ([] if c is None else [c])
+        if separate:
+            cons, c = [G[:, j] for j in np.flatnonzero(scales > 0)], None
+        else:
+            c = aggregate(G, scales)
+            cons = [] if c is None else [c]
+        targets = [F[:, i] for i in range(F.shape[1])] + cons
         if thetas is not None and len(thetas) != len(targets):  # a constraint became violated: fit afresh
             thetas = None
         if thetas is None:
@@ -63,11 +70,12 @@ class Surrogates:
         models = [_gp.fit(u, y, theta=theta) for y, theta in zip(targets, thetas)]
         n_obj = F.shape[1]
         return cls(objectives=tuple(models[:n_obj]), constraint=models[n_obj] if c is not None else None,
-                   scales=scales, n_data=len(u))
+                   scales=scales, n_data=len(u), separate=tuple(models[n_obj:]) if separate else ())
 
     @property
     def thetas(self) -> list[list[float]]:
-        return [m.theta for m in self.objectives] + ([] if self.constraint is None else [self.constraint.theta])
+        return ([m.theta for m in self.objectives] + ([] if self.constraint is None else [self.constraint.theta])
+                + [m.theta for m in self.separate])
 
     def optimistic(self, u: np.ndarray, kappa: float) -> tuple[np.ndarray, np.ndarray]:
         """Lower confidence bounds at ``u``: objectives (n, m) and violation max(c, 0) (n,)."""
@@ -78,14 +86,16 @@ class Surrogates:
         return F, np.maximum(mean - kappa * std, 0.0)
 
     def predict(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Objective means and stds (n, m) at ``u`` and the standardised feasibility margin
-        -mean / std of the aggregated constraint (n,), +inf without a constraint GP."""
+        """Objective means and stds (n, m) at ``u`` and the log probability of feasibility (n,):
+        that the aggregated constraint, or every separately modelled one, is <= 0 (0 without
+        constraint GPs)."""
         moments = [m.predict(u) for m in self.objectives]
         mean, std = np.column_stack([a for a, _ in moments]), np.column_stack([b for _, b in moments])
-        if self.constraint is None:
-            return mean, std, np.full(len(u), np.inf)
-        c_mean, c_std = self.constraint.predict(u)
-        return mean, std, -c_mean / np.maximum(c_std, 1e-12)
+        log_pof = np.zeros(len(u))
+        for gp in ([] if self.constraint is None else [self.constraint]) + list(self.separate):
+            c_mean, c_std = gp.predict(u)
+            log_pof += log_ndtr(-c_mean / np.maximum(c_std, 1e-12))
+        return mean, std, log_pof
 
     def violation(self, G: np.ndarray) -> np.ndarray:
         """The true aggregated violation of constraint rows (in the surrogate's scaled units)."""

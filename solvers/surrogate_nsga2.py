@@ -4,14 +4,24 @@ is simulated.
 
 * Generation 1 is NSGA-II's: ``pop_size`` random designs (the reference design first with
   ``include_reference``), all evaluated.
-* Each later generation: pymoo's mating (tournament, SBX, polynomial mutation, the snap repair
-  and duplicate elimination of :mod:`.nsga2`) makes ``candidates x n_offsprings`` offspring;
-  those whose snapped design was already told are dropped; GPs predict the rest and
-  :func:`._screening.choose` picks ``n_offsprings`` of them by their optimistic predictions
-  (mean − ``kappa`` · std: an uncertain design may be good, so it keeps exploring) ranked
-  among the population as NSGA-II's survival ranks them (feasible first, non-dominated front,
-  crowding; infeasible by predicted violation). Only those are asked, told to pymoo, and
-  compete for survival with their true values.
+* Each later generation: a pool of ``candidates x n_offsprings`` candidates, of which the
+  share ``local_share`` are Gaussian perturbations (``local_scale`` in the unit cube, each
+  variable moved with probability ``local_rate``) of the feasible non-dominated designs told,
+  drawn from a generator of the seed and the generation, and the rest pymoo's mating
+  offspring (tournament, SBX, polynomial mutation, the snap repair and duplicate elimination of
+  :mod:`.nsga2`); those whose snapped design was already told are dropped. GPs predict the
+  rest and ``n_offsprings`` are picked:
+
+  - ``screening = "improvement"`` (default, :func:`._improvement.choose`): one at a time, by
+    the hypervolume the optimistic prediction (mean − ``kappa`` · std) adds to the feasible
+    front of all the data told, times the predicted probability of feasibility; each pick's
+    predicted mean joins the front, so the next picks spread along it. Objectives are scaled
+    by the range of the feasible data (``objective_scale = "data"``) or of the front.
+  - ``screening = "rank"`` (the first version): the optimistic predictions ranked among the
+    population as NSGA-II's survival ranks them (:func:`._screening.choose`: feasible first,
+    non-dominated front, crowding; infeasible by predicted violation).
+
+  Only those are asked, told to pymoo, and compete for survival with their true values.
 * Surrogate: one GP per objective and one of the aggregated scaled constraint (see
   :mod:`._screening`), the BO driver's Matérn-5/2 ARD GP (:mod:`._gp`) on the unit cube.
   Why a GP and not an MLP ensemble: the data are tens to a few hundred designs (a GP's
@@ -47,6 +57,8 @@ from ._screening import Surrogates, choose
 from .nsga2 import NSGA2Driver
 
 SCREENINGS = ("improvement", "rank")
+SCALES = ("front", "data")
+CONSTRAINT_MODELS = ("aggregate", "separate")
 
 _OWN_DEFAULTS = {  # the NSGA-II options whose default or meaning differ here
     "n_gen": Option(name="n_gen", type=int, default=16, low=1, high=1_000_000, doc="generations, the first included"),
@@ -70,6 +82,11 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         Option(name="screening", type=str, default="improvement",
                doc="improvement: hypervolume improvement of the optimistic prediction x probability of "
                    "feasibility; rank: NSGA-II's survival rank of the optimistic prediction"),
+        Option(name="objective_scale", type=str, default="front",
+               doc="improvement screening: objectives scaled by the range of the feasible front or of all feasible data"),
+        Option(name="constraint_model", type=str, default="aggregate",
+               doc="aggregate: one GP of max_j g_j / s_j; separate: one GP per constraint ever violated "
+                   "(improvement screening only)"),
         Option(name="local_share", type=float, default=0.0, low=0.0, high=0.95,
                doc="share of the candidates made by perturbing the feasible front's designs"),
         Option(name="local_scale", type=float, default=0.05, low=1e-4, high=1.0,
@@ -82,6 +99,15 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         if self.settings["screening"] not in SCREENINGS:
             raise InputError(field="driver.screening",
                              reason=f"must be one of {list(SCREENINGS)} (got {self.settings['screening']!r})")
+        if self.settings["objective_scale"] not in SCALES:
+            raise InputError(field="driver.objective_scale",
+                             reason=f"must be one of {list(SCALES)} (got {self.settings['objective_scale']!r})")
+        if self.settings["constraint_model"] not in CONSTRAINT_MODELS:
+            raise InputError(field="driver.constraint_model",
+                             reason=f"must be one of {list(CONSTRAINT_MODELS)} (got {self.settings['constraint_model']!r})")
+        if self.settings["constraint_model"] == "separate" and self.settings["screening"] == "rank":
+            raise InputError(field="driver.constraint_model",
+                             reason='"separate" needs screening = "improvement" (rank screening ranks the aggregate)')
         super()._setup()
         problem = self.problem
         self.cube = UnitCube(problem)
@@ -123,10 +149,10 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         surrogates = self._surrogates()
         if self.settings["screening"] == "improvement":
             with threadpool_limits(1):
-                mean, std, pof_z = surrogates.predict(self.cube.to_u(offspring.get("X")))
+                mean, std, log_pof = surrogates.predict(self.cube.to_u(offspring.get("X")))
             F_feasible = self.data["F"][np.all(self.data["G"] <= 0.0, axis=1)]
-            return offspring[_improvement.choose(F_feasible, mean - self.settings["kappa"] * std, mean, pof_z,
-                                                 self.n_offsprings)]
+            return offspring[_improvement.choose(F_feasible, mean - self.settings["kappa"] * std, mean, log_pof,
+                                                 self.n_offsprings, self.settings["objective_scale"])]
         with threadpool_limits(1):
             F_cand, v_cand = surrogates.optimistic(self.cube.to_u(offspring.get("X")), self.settings["kappa"])
         pop = self.algorithm.pop
@@ -162,6 +188,7 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                 self.surrogates = Surrogates.fit(self.data["u"], self.data["F"], self.data["G"],
                                                  thetas=None if refit else self.thetas,
                                                  fit_points=self.settings["fit_points"],
+                                                 separate=self.settings["constraint_model"] == "separate",
                                                  max_iter=self.settings["gp_max_iter"])
             if refit or len(self.surrogates.thetas) != len(self.thetas or ()):
                 self.fitted_at = n

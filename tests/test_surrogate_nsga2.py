@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pymoo.indicators.hv import HV
+from scipy.special import log_ndtr
 
 import pcopt.solvers.surrogate_nsga2 as surrogate_module
 from pcopt.driver import make_driver
@@ -92,9 +93,9 @@ def test_improvement_screening_scores_mated_and_local_candidates_against_all_fea
     problem = make_problem("bnh")
     pools, original = [], _improvement.choose
 
-    def spy(F_feasible, lcb, mean, pof_z, n):
+    def spy(F_feasible, lcb, mean, log_pof, n, scale):
         pools.append((len(F_feasible), len(lcb), n))
-        return original(F_feasible, lcb, mean, pof_z, n)
+        return original(F_feasible, lcb, mean, log_pof, n, scale)
 
     monkeypatch.setattr(_improvement, "choose", spy)
     driver = make_driver("surrogate_nsga2", problem, {"pop_size": 8, "n_offsprings": 4, "candidates": 5, "n_gen": 4,
@@ -162,14 +163,14 @@ def test_hypervolume_improvement_matches_pymoo():
 def test_improvement_choice_weighs_feasibility_and_spreads_along_the_front():
     F_feasible = np.array([[0.0, 1.0], [1.0, 0.0], [0.5, 0.5]])
     lcb = np.array([[0.3, 0.3], [0.31, 0.31], [0.2, 0.2], [0.8, 0.1], [2.0, 2.0]])
-    z = np.array([3.0, 3.0, -3.0, 3.0, 3.0])  # the third would add most, but is likely infeasible
+    z = log_ndtr([3.0, 3.0, -3.0, 3.0, 3.0])  # the third would add most, but is likely infeasible
     assert _improvement.choose(F_feasible, lcb, lcb, z, 1) == [0]
     # the first pick's prediction joins the front: its twin (1) now adds little, the far one (3) more
     assert _improvement.choose(F_feasible, lcb, lcb, z, 2) == [0, 3]
     # without improvement: the feasible-looking candidate nearest the front before the rest
     assert _improvement.choose(F_feasible, lcb, lcb, z, 5)[-1] == 4
     # nothing feasible yet: by the probability of feasibility
-    assert _improvement.choose(np.empty((0, 2)), lcb, lcb, np.array([0.0, 1.0, -1.0, 2.0, 0.5]), 3) == [3, 1, 4]
+    assert _improvement.choose(np.empty((0, 2)), lcb, lcb, log_ndtr([0.0, 1.0, -1.0, 2.0, 0.5]), 3) == [3, 1, 4]
 
 
 def test_hyperparameters_are_refitted_as_the_data_grows():
@@ -219,3 +220,63 @@ def test_options_are_validated_at_once():
         make_driver("surrogate_nsga2", problem, {"kappa": "high"})
     with pytest.raises(InputError, match=r"driver\.screening: must be one of \['improvement', 'rank'\]"):
         make_driver("surrogate_nsga2", problem, {"screening": "best"})
+
+
+def test_separate_constraint_gps_multiply_their_probabilities():
+    """One GP per constraint ever violated; the log probability of feasibility is their sum,
+    and it separates designs inside the feasible region from those outside."""
+    from pcopt.solvers._screening import Surrogates
+
+    rng = np.random.default_rng(4)
+    u = rng.uniform(size=(40, 2))
+    F = np.column_stack([u[:, 0], 1.0 - u[:, 0] + u[:, 1]])
+    G = np.column_stack([u[:, 0] - 0.7, u[:, 1] - 0.6, -np.ones(40)])  # the third never violated
+    separate = Surrogates.fit(u, F, G, thetas=None, fit_points=40, max_iter=50, separate=True)
+    aggregated = Surrogates.fit(u, F, G, thetas=None, fit_points=40, max_iter=50)
+    assert len(separate.separate) == 2 and separate.constraint is None and len(separate.thetas) == 4
+    assert aggregated.constraint is not None and aggregated.separate == () and len(aggregated.thetas) == 3
+    probe = np.array([[0.2, 0.2], [0.9, 0.2], [0.2, 0.9], [0.9, 0.9]])
+    _, _, log_pof = separate.predict(probe)
+    by_gp = [log_ndtr(-m / s) for m, s in (gp.predict(probe) for gp in separate.separate)]
+    assert np.allclose(log_pof, by_gp[0] + by_gp[1])
+    assert log_pof[0] > np.log(0.9) and np.all(log_pof[1:] < np.log(0.1)) and log_pof[3] < min(log_pof[1:3])
+    with pytest.raises(InputError, match=r"driver\.constraint_model: \"separate\" needs screening"):
+        make_driver("surrogate_nsga2", make_problem("bnh"), {"constraint_model": "separate", "screening": "rank"})
+
+
+KILLED_STUDY = """
+[study]
+name = "s"
+store = "{store}"
+
+[problem]
+name = "slow_zdt1"
+n_var = 4
+sleep_s = 0.25
+
+[driver]
+name = "surrogate_nsga2"
+seed = 3
+pop_size = 6
+n_offsprings = 4
+n_gen = 4
+candidates = 5
+gp_max_iter = 20
+local_share = 0.5
+constraint_model = "separate"
+
+[run]
+jobs = 2
+"""
+
+
+def test_sigkill_then_resume_ends_like_an_uninterrupted_run(kill_resume, tmp_path):
+    """Through the CLI, killed after the first generation and inside the second (the shared checks
+    of tests/kill_resume.py: nothing lost, only designs in flight simulated again, same end)."""
+    files = {}
+    for name in ("ref", "killed"):
+        files[name] = tmp_path / f"{name}.toml"
+        files[name].write_text(KILLED_STUDY.format(store=tmp_path / f"{name}.sqlite"))
+    run = kill_resume.kill_and_resume(tmp_path, killed=files["killed"], reference=files["ref"], study="s",
+                                      kill_at=8, jobs=2)
+    assert len(run.before) < len(run.after)
