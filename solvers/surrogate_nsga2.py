@@ -72,7 +72,7 @@ class SurrogateNSGA2Driver(NSGA2Driver):
     options = tuple(_OWN_DEFAULTS.get(o.name, o) for o in NSGA2Driver.options) + (
         Option(name="candidates", type=int, default=50, low=1, high=1000,
                doc="offspring generated per offspring simulated (the surrogate screens them)"),
-        Option(name="kappa", type=float, default=1.0, low=0.0, high=100.0,
+        Option(name="kappa", type=float, default=0.5, low=0.0, high=100.0,
                doc="optimism: candidates ranked by mean - kappa * std of the GPs"),
         Option(name="refit_growth", type=float, default=0.5, low=0.0, high=100.0,
                doc="refit GP hyperparameters once the data grew by this fraction (0: every generation)"),
@@ -82,14 +82,14 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         Option(name="screening", type=str, default="improvement",
                doc="improvement: hypervolume improvement of the optimistic prediction x probability of "
                    "feasibility; rank: NSGA-II's survival rank of the optimistic prediction"),
-        Option(name="objective_scale", type=str, default="front",
+        Option(name="objective_scale", type=str, default="data",
                doc="improvement screening: objectives scaled by the range of the feasible front or of all feasible data"),
         Option(name="constraint_model", type=str, default="aggregate",
                doc="aggregate: one GP of max_j g_j / s_j; separate: one GP per constraint ever violated "
                    "(improvement screening only)"),
-        Option(name="local_share", type=float, default=0.0, low=0.0, high=0.95,
+        Option(name="local_share", type=float, default=0.5, low=0.0, high=0.95,
                doc="share of the candidates made by perturbing the feasible front's designs"),
-        Option(name="local_scale", type=float, default=0.05, low=1e-4, high=1.0,
+        Option(name="local_scale", type=float, default=0.1, low=1e-4, high=1.0,
                doc="standard deviation of those perturbations, unit-cube lengths"),
         Option(name="local_rate", type=float, default=1.0, low=0.0, high=1.0,
                doc="probability that a perturbation moves each variable (at least one moves)"),
