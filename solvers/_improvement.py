@@ -1,10 +1,11 @@
 """Improvement screening of the surrogate-assisted NSGA-II: which candidates the GPs predict to
 add most to the feasible front (pure functions of their inputs).
 
-Objectives are normalised by the feasible non-dominated front of the data, (f - ideal) / scale
-with ideal and scale its minimum and range, so the front fills [0, 1] in every objective; the
-hypervolume reference lies at ``REFERENCE`` in every normalised objective (beyond the front's
-worst values, so its ends can still be extended).
+Objectives are normalised as (f - ideal) / scale: ideal the minimum of the feasible
+non-dominated front of the data, scale the range of the front itself or of all feasible data
+(the default: a front that happens to be narrow in one objective does not make tiny gains in it
+count as much as real ones in another); the hypervolume reference lies ``REFERENCE - 1`` scales
+beyond the front's worst values, so its ends can still be extended.
 
 - :func:`hypervolume_improvement`: the hypervolume a point adds to a front, exact for one and
   two objectives (the staircase of the front clipped to the point's box), estimated from fixed
@@ -21,7 +22,7 @@ import numpy as np
 
 from pcopt.pareto import non_dominated
 
-REFERENCE = 1.1  # normalised hypervolume reference in every objective (*assumption*, the usual 10 % margin)
+REFERENCE = 1.1  # reference at the front's worst + 0.1 scales (*assumption*, the usual 10 % margin)
 MC_SAMPLES = 4096  # uniform samples of the box for three or more objectives
 
 
