@@ -4,14 +4,24 @@ is simulated.
 
 * Generation 1 is NSGA-II's: ``pop_size`` random designs (the reference design first with
   ``include_reference``), all evaluated.
-* Each later generation: pymoo's mating (tournament, SBX, polynomial mutation, the snap repair
-  and duplicate elimination of :mod:`.nsga2`) makes ``candidates x n_offsprings`` offspring;
-  those whose snapped design was already told are dropped; GPs predict the rest and
-  :func:`._screening.choose` picks ``n_offsprings`` of them by their optimistic predictions
-  (mean − ``kappa`` · std: an uncertain design may be good, so it keeps exploring) ranked
-  among the population as NSGA-II's survival ranks them (feasible first, non-dominated front,
-  crowding; infeasible by predicted violation). Only those are asked, told to pymoo, and
-  compete for survival with their true values.
+* Each later generation: a pool of ``candidates x n_offsprings`` candidates, of which the
+  share ``local_share`` are Gaussian perturbations (``local_scale`` in the unit cube, each
+  variable moved with probability ``local_rate``) of the feasible non-dominated designs told,
+  drawn from a generator of the seed and the generation, and the rest pymoo's mating
+  offspring (tournament, SBX, polynomial mutation, the snap repair and duplicate elimination of
+  :mod:`.nsga2`); those whose snapped design was already told are dropped. GPs predict the
+  rest and ``n_offsprings`` are picked:
+
+  - ``screening = "improvement"`` (default, :func:`._improvement.choose`): one at a time, by
+    the hypervolume the optimistic prediction (mean − ``kappa`` · std) adds to the feasible
+    front of all the data told, times the predicted probability of feasibility; each pick's
+    predicted mean joins the front, so the next picks spread along it. Objectives are scaled
+    by the range of the feasible data (``objective_scale = "data"``) or of the front.
+  - ``screening = "rank"`` (the first version): the optimistic predictions ranked among the
+    population as NSGA-II's survival ranks them (:func:`._screening.choose`: feasible first,
+    non-dominated front, crowding; infeasible by predicted violation).
+
+  Only those are asked, told to pymoo, and compete for survival with their true values.
 * Surrogate: one GP per objective and one of the aggregated scaled constraint (see
   :mod:`._screening`), the BO driver's Matérn-5/2 ARD GP (:mod:`._gp`) on the unit cube.
   Why a GP and not an MLP ensemble: the data are tens to a few hundred designs (a GP's
@@ -34,12 +44,21 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from pymoo.core.population import Population
+
 from pcopt.driver import Option
+from pcopt.errors import InputError
+from pcopt.pareto import non_dominated
 from pcopt.problem import Status
 
+from . import _improvement
 from ._common import UnitCube
 from ._screening import Surrogates, choose
 from .nsga2 import NSGA2Driver
+
+SCREENINGS = ("improvement", "rank")
+SCALES = ("front", "data")
+CONSTRAINT_MODELS = ("aggregate", "separate")
 
 _OWN_DEFAULTS = {  # the NSGA-II options whose default or meaning differ here
     "n_gen": Option(name="n_gen", type=int, default=16, low=1, high=1_000_000, doc="generations, the first included"),
@@ -53,16 +72,42 @@ class SurrogateNSGA2Driver(NSGA2Driver):
     options = tuple(_OWN_DEFAULTS.get(o.name, o) for o in NSGA2Driver.options) + (
         Option(name="candidates", type=int, default=50, low=1, high=1000,
                doc="offspring generated per offspring simulated (the surrogate screens them)"),
-        Option(name="kappa", type=float, default=1.0, low=0.0, high=100.0,
+        Option(name="kappa", type=float, default=0.5, low=0.0, high=100.0,
                doc="optimism: candidates ranked by mean - kappa * std of the GPs"),
         Option(name="refit_growth", type=float, default=0.5, low=0.0, high=100.0,
                doc="refit GP hyperparameters once the data grew by this fraction (0: every generation)"),
         Option(name="fit_points", type=int, default=120, low=4, high=1_000_000,
                doc="latest designs the hyperparameters are fitted on (all designs condition the GPs)"),
         Option(name="gp_max_iter", type=int, default=50, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
+        Option(name="screening", type=str, default="improvement",
+               doc="improvement: hypervolume improvement of the optimistic prediction x probability of "
+                   "feasibility; rank: NSGA-II's survival rank of the optimistic prediction"),
+        Option(name="objective_scale", type=str, default="data",
+               doc="improvement screening: objectives scaled by the range of the feasible front or of all feasible data"),
+        Option(name="constraint_model", type=str, default="aggregate",
+               doc="aggregate: one GP of max_j g_j / s_j; separate: one GP per constraint ever violated "
+                   "(improvement screening only)"),
+        Option(name="local_share", type=float, default=0.5, low=0.0, high=0.95,
+               doc="share of the candidates made by perturbing the feasible front's designs"),
+        Option(name="local_scale", type=float, default=0.1, low=1e-4, high=1.0,
+               doc="standard deviation of those perturbations, unit-cube lengths"),
+        Option(name="local_rate", type=float, default=1.0, low=0.0, high=1.0,
+               doc="probability that a perturbation moves each variable (at least one moves)"),
     )
 
     def _setup(self) -> None:
+        if self.settings["screening"] not in SCREENINGS:
+            raise InputError(field="driver.screening",
+                             reason=f"must be one of {list(SCREENINGS)} (got {self.settings['screening']!r})")
+        if self.settings["objective_scale"] not in SCALES:
+            raise InputError(field="driver.objective_scale",
+                             reason=f"must be one of {list(SCALES)} (got {self.settings['objective_scale']!r})")
+        if self.settings["constraint_model"] not in CONSTRAINT_MODELS:
+            raise InputError(field="driver.constraint_model",
+                             reason=f"must be one of {list(CONSTRAINT_MODELS)} (got {self.settings['constraint_model']!r})")
+        if self.settings["constraint_model"] == "separate" and self.settings["screening"] == "rank":
+            raise InputError(field="driver.constraint_model",
+                             reason='"separate" needs screening = "improvement" (rank screening ranks the aggregate)')
         super()._setup()
         problem = self.problem
         self.cube = UnitCube(problem)
@@ -76,26 +121,63 @@ class SurrogateNSGA2Driver(NSGA2Driver):
     def _default_offsprings(self) -> int:
         return max(1, self.settings["pop_size"] // 2)
 
-    def _mated_offsprings(self) -> int:
+    def _pool_size(self) -> int:
         return self.settings["candidates"] * self.n_offsprings
+
+    def _local_count(self) -> int:
+        return int(round(self.settings["local_share"] * self._pool_size()))
+
+    def _mated_offsprings(self) -> int:
+        return max(1, self._pool_size() - self._local_count())
 
     def _chosen_offspring(self, offspring):
         return self._screen(offspring)
 
     def _screen(self, offspring):
         """The ``n_offsprings`` most promising new offspring (all new ones if the GPs lack data)."""
+        if self._local_count():
+            offspring = Population.merge(offspring, Population.new(X=self._local_candidates()))
         X = offspring.get("X")
-        new = [i for i, x in enumerate(X) if tuple(x) not in self.seen]
+        new, keys = [], set()
+        for i, x in enumerate(X):
+            if tuple(x) not in self.seen and tuple(x) not in keys:
+                new.append(i)
+                keys.add(tuple(x))
         offspring = offspring[new]
         if len(offspring) <= self.n_offsprings or len(self.data["u"]) < 2:
             return offspring[:self.n_offsprings]
         surrogates = self._surrogates()
+        if self.settings["screening"] == "improvement":
+            with threadpool_limits(1):
+                mean, std, log_pof = surrogates.predict(self.cube.to_u(offspring.get("X")))
+            F_feasible = self.data["F"][np.all(self.data["G"] <= 0.0, axis=1)]
+            return offspring[_improvement.choose(F_feasible, mean - self.settings["kappa"] * std, mean, log_pof,
+                                                 self.n_offsprings, self.settings["objective_scale"])]
         with threadpool_limits(1):
             F_cand, v_cand = surrogates.optimistic(self.cube.to_u(offspring.get("X")), self.settings["kappa"])
         pop = self.algorithm.pop
         F_pop, G_pop = pop.get("F"), pop.get("G") if self.problem.constraints else np.zeros((len(pop), 0))
         v_pop = surrogates.violation(G_pop) if self.problem.constraints else np.zeros(len(pop))
         return offspring[choose(F_pop, v_pop, F_cand, v_cand, self.n_offsprings)]
+
+    def _local_candidates(self) -> np.ndarray:
+        """Snapped Gaussian perturbations (``local_scale`` in the unit cube) of the feasible
+        non-dominated designs told (of the population's best by survival when none is
+        feasible), drawn from a generator of the seed and the generation (restores exactly)."""
+        u, F = self.data["u"], self.data["F"]
+        feasible = np.all(self.data["G"] <= 0.0, axis=1)
+        if feasible.any():
+            parents = u[feasible][non_dominated(F[feasible])]
+        else:
+            parents = self.cube.to_u(self.algorithm.pop.get("X")[:max(1, len(self.algorithm.pop) // 4)])
+        rng = np.random.default_rng([self.seed, self.generations_told])
+        count = self._local_count()
+        base = parents[rng.integers(len(parents), size=count)]
+        step = rng.normal(0.0, self.settings["local_scale"], size=base.shape)
+        mask = rng.uniform(size=base.shape) < self.settings["local_rate"]
+        mask[np.arange(count), rng.integers(base.shape[1], size=count)] = True
+        moved = self.cube.to_x(np.clip(base + step * mask, 0.0, 1.0))
+        return np.array([self.problem.snap(x) for x in moved], dtype=float).reshape(count, self.problem.n_var)
 
     def _surrogates(self) -> Surrogates:
         """The GPs of the data told: hyperparameters refitted once the data grew enough."""
@@ -106,6 +188,7 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                 self.surrogates = Surrogates.fit(self.data["u"], self.data["F"], self.data["G"],
                                                  thetas=None if refit else self.thetas,
                                                  fit_points=self.settings["fit_points"],
+                                                 separate=self.settings["constraint_model"] == "separate",
                                                  max_iter=self.settings["gp_max_iter"])
             if refit or len(self.surrogates.thetas) != len(self.thetas or ()):
                 self.fitted_at = n
