@@ -1,7 +1,7 @@
 """NSGA-II, PSSA, BO and the surrogate-assisted NSGA-II side by side, with equal evaluation budgets, through ``pcopt study``'s path.
 
     python benchmarks/drivers.py [--seeds 0 1 2 3 4] [--problems zdt1 bnh rastrigin] [--drivers ...]
-    python benchmarks/drivers.py --real [--real-evaluations 300] [--jobs 2]     # + the real problem (long)
+    python benchmarks/drivers.py --real [--real-evaluations 300] [--real-seeds 0 1 2 3 4] [--jobs 2]  # + the real problem (long)
 
 Every run is a study (``pcopt.study.run_study``: study file text -> evaluator -> SQLite store
 in a temporary folder), so this measures what users run. Per run: the quality reached, the
@@ -15,7 +15,7 @@ wall time, and the optimiser overhead per evaluation (time inside the driver's a
     Targets (issue 4): BO ZDT1 HV >= 0.81 (true front 0.877) with overhead < 200 ms per
     evaluation; BO BNH HV >= 5260 (true front 5285); PSSA Rastrigin best <= 17.
 (b) ``--real``: ``catenary_pantograph22`` at 160 km/h (the problem of studies/bo_160kmh.toml,
-    22 variables), one seed, every driver starting from the benchmark design, each in its own
+    22 variables), medians over ``--real-seeds`` (default: ``--seeds``), every driver starting from the benchmark design, each in its own
     store (no driver sees another's results). Best sigma among feasible designs with F_d <= 1 N,
     the hypervolume of (F_d, sigma) at (5 N, 20 N), and at which evaluation the best was found.
     PSSA minimises F_d + sigma (both N).
@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import math
 import os
 import sys
@@ -225,18 +226,28 @@ def real(args, folder: str) -> tuple[list[str], dict]:
     checkpoints = np.unique(np.linspace(1, budget, 60).astype(int))
     rows, curves = [], {}
     for dname in args.drivers:
-        r = run_one(folder, problem, dname, driver_settings(dname, budget, 2, real=True), args.seeds[0], jobs=args.jobs)
-        c = curve(r, None, checkpoints, real=True)
-        curves[("catenary_pantograph22", dname)] = (checkpoints, c)
-        good = r.feasible & (r.F[:, 0] <= FD_LIMIT)
-        best = r.F[good, 1].min() if good.any() else math.nan
-        found_at = int(np.argmax(good & (r.F[:, 1] == best))) + 1 if good.any() else 0
-        hv = hypervolume(r.F[r.feasible], REAL_REFERENCE)
-        rows.append(f"| {dname} | {r.n} | {r.simulated} | {best:.3f} | {found_at} | {hv:.2f} | {r.wall_s:.0f} | "
-                    f"{1000 * r.driver_s / r.n:.0f} | {1000 * r.driver_cpu_s / r.n:.0f} |")
-        print(f"  real {dname}: {r.n} evaluations, {r.wall_s:.0f} s", file=sys.stderr, flush=True)
-    header = [f"| driver | evaluations | simulated | best sigma (N), feasible, F_d <= {FD_LIMIT:g} N | found at evaluation "
-              f"| HV (F_d, sigma) at {REAL_REFERENCE} | wall s | driver ms/eval | driver CPU ms/eval |",
+        runs, best, found, hv = [], [], [], []
+        for seed in args.real_seeds:
+            r = run_one(folder, problem, dname, driver_settings(dname, budget, 2, real=True), seed, jobs=args.jobs)
+            good = r.feasible & (r.F[:, 0] <= FD_LIMIT)
+            best.append(r.F[good, 1].min() if good.any() else math.nan)
+            found.append(int(np.argmax(good & (r.F[:, 1] == best[-1]))) + 1 if good.any() else 0)
+            hv.append(hypervolume(r.F[r.feasible], REAL_REFERENCE))
+            runs.append(r)
+            print(f"  real {dname} seed {seed}: {r.n} evaluations, {r.wall_s:.0f} s, best sigma {best[-1]:.3f} N, "
+                  f"HV {hv[-1]:.2f}, found at {found[-1]}, driver CPU {1000 * r.driver_cpu_s / r.n:.0f} ms/eval",
+                  file=sys.stderr, flush=True)
+        curves[("catenary_pantograph22", dname)] = (
+            checkpoints, np.nanmedian([curve(r, None, checkpoints, real=True) for r in runs], axis=0))
+        rows.append(f"| {dname} | {budget} | {np.median([r.simulated for r in runs]):.0f} | "
+                    f"{np.nanmedian(best):.3f} [{np.nanmin(best):.3f}, {np.nanmax(best):.3f}] | "
+                    f"{np.median(found):.0f} | {np.median(hv):.2f} [{min(hv):.2f}, {max(hv):.2f}] | "
+                    f"{np.median([r.wall_s for r in runs]):.0f} | "
+                    f"{1000 * np.median([r.driver_s / r.n for r in runs]):.0f} | "
+                    f"{1000 * np.median([r.driver_cpu_s / r.n for r in runs]):.0f} |")
+    header = [f"| driver | evaluations | simulated | best sigma (N), feasible, F_d <= {FD_LIMIT:g} N, median [min, max] "
+              f"| found at evaluation (median) | HV (F_d, sigma) at {REAL_REFERENCE}, median [min, max] | wall s "
+              "| driver ms/eval | driver CPU ms/eval |",
               "|---|---|---|---|---|---|---|---|---|"]
     return header + rows, curves
 
@@ -270,6 +281,30 @@ def figure(curves: dict, path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def save(path: Path, tables: dict, curves: dict) -> None:
+    """The tables' rows and the best-so-far curves of one run, for :func:`merge`."""
+    data = {"tables": tables, "curves": [[p, d, k.tolist(), [None if math.isnan(v) else float(v) for v in c]]
+                                         for (p, d), (k, c) in curves.items()]}
+    path.write_text(json.dumps(data, indent=1))
+
+
+def merge(paths: list[Path], figure_path: Path) -> int:
+    """Print the rows of several saved runs under one header per table and draw one figure."""
+    tables, curves = {}, {}
+    for path in paths:
+        data = json.loads(path.read_text())
+        for part, table in data["tables"].items():
+            tables.setdefault(part, table[:2])
+            tables[part] += table[2:]
+        for p, d, k, c in data["curves"]:
+            curves[(p, d)] = (np.array(k), np.array([math.nan if v is None else v for v in c]))
+    for part, table in tables.items():
+        print(f"\n({part})\n" + "\n".join(table))
+    figure(curves, figure_path)
+    print(f"\nfigure: {figure_path}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
@@ -278,23 +313,34 @@ def main(argv=None) -> int:
     parser.add_argument("--real", action="store_true", help="also the real problem at 160 km/h (long)")
     parser.add_argument("--real-only", action="store_true", help="only the real problem")
     parser.add_argument("--real-evaluations", type=int, default=300)
+    parser.add_argument("--real-seeds", type=int, nargs="+", help="seeds of the real problem (default: --seeds)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel simulations for the real problem")
     parser.add_argument("--figure", type=Path, help="default: docs/figures/drivers.png (drivers_real.png with --real-only)")
+    parser.add_argument("--save", type=Path, metavar="FILE.json", help="also write the tables and curves to FILE.json")
+    parser.add_argument("--merge", type=Path, nargs="+", metavar="FILE.json",
+                        help="run nothing: print the tables saved by earlier runs (--save) and draw their curves on one figure")
     args = parser.parse_args(argv)
+    if args.merge:
+        return merge(args.merge, args.figure or REPO / "docs" / "figures" / "drivers_real.png")
+    args.real_seeds = args.real_seeds or args.seeds
     args.figure = args.figure or REPO / "docs" / "figures" / ("drivers_real.png" if args.real_only else "drivers.png")
     started = time.perf_counter()
-    curves = {}
+    curves, tables = {}, {}
     with tempfile.TemporaryDirectory() as folder:
         if not args.real_only:
             table, found = analytic(args, folder)
+            tables["analytic"] = table
             curves.update(found)
             print(f"\n(a) analytic problems, seeds {args.seeds}\n")
             print("\n".join(table))
         if args.real or args.real_only:
             table, found = real(args, folder)
+            tables["real"] = table
             curves.update(found)
-            print(f"\n(b) catenary_pantograph22 at 160 km/h, seed {args.seeds[0]}, {args.jobs} jobs\n")
+            print(f"\n(b) catenary_pantograph22 at 160 km/h, seeds {args.real_seeds}, {args.jobs} jobs\n")
             print("\n".join(table))
+    if args.save:
+        save(args.save, tables, curves)
     figure(curves, args.figure)
     print(f"\nfigure: {args.figure}; load average {os.getloadavg()[0]:.1f}; {time.perf_counter() - started:.0f} s")
     return 0
