@@ -6,7 +6,8 @@
 The stand-in has the real problem's shape as ``benchmarks/drivers.py --real-only`` runs it: 22
 variables, 2 objectives (F_d-like: |smooth|, sigma-like: smooth and positive), the 8 constraints
 of the 160 km/h problem with the share of uniform designs violating each set by ``SHARES``
-(*assumption*: a guess at the real problem; the uplift limit is never violated), and the BO
+(*assumption*: a guess at the real problem; the uplift limit is never violated; the first two
+are the two sides of one window, as F_m's limits: affine in one quantity), and the BO
 settings of ``driver_settings(real=True)`` (batch_size 2, the reference design first, an initial
 Latin hypercube of 46). The functions are sums of random sine ridges fixed by ``PROBLEM_SEED``.
 
@@ -67,7 +68,9 @@ def stand_in():
         def _raw(self, u):
             u = np.atleast_2d(u)
             ridges = self.amplitudes * np.sin(3.0 * np.einsum("fkd,nd->nfk", self.directions, u) + self.phases)
-            return ridges.sum(axis=2) + u @ self.slopes.T
+            raw = ridges.sum(axis=2) + u @ self.slopes.T
+            raw[:, 3] = -raw[:, 2]  # g0, g1: a window on one quantity, as F_m's lower and upper limits
+            return raw
 
         def reference_design(self):
             return (0.5,) * N_VAR

@@ -109,7 +109,8 @@ def _negated(acquisition, u: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.ndarray,
-             n_candidates: int, n_starts: int, max_iter: int = 60, joint: bool = True) -> list[tuple[float, np.ndarray]]:
+             n_candidates: int, n_starts: int, max_iter: int = 60, joint: bool = True,
+             ftol: float = 2.2e-9, gtol: float = 1e-5) -> list[tuple[float, np.ndarray]]:
     """Local optima of ``acquisition`` over [0, 1]^n_var, best first, as (log value, u).
 
     Starts: the best of ``n_candidates`` uniform points, plus each of ``anchors`` (e.g. the
@@ -117,7 +118,9 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     on the sum of their acquisitions, each divided by its value at its start (at least 1),
     so every model is predicted at all starts in one call; each start's best point seen
     during the run is its result. ``joint=False``: one L-BFGS-B run per start (the search
-    before issue 14, on the analytic gradient).
+    before issue 14, on the analytic gradient). ``ftol`` and ``gtol`` are L-BFGS-B's stopping
+    tolerances of each separate run (relative decrease of -log acquisition per step, largest
+    projected gradient component; the defaults are scipy's).
     """
     candidates = rng.uniform(size=(n_candidates, n_var))
     values = acquisition(candidates)
@@ -130,7 +133,7 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     else:
         for start in starts:
             result = minimize(lambda u: _negated(acquisition, u), start, jac=True, method="L-BFGS-B",
-                              bounds=[(0.0, 1.0)] * n_var, options={"maxiter": max_iter})
+                              bounds=[(0.0, 1.0)] * n_var, options={"maxiter": max_iter, "ftol": ftol, "gtol": gtol})
             if np.isfinite(result.fun):
                 found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
     found.sort(key=lambda t: -t[0])

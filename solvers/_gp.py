@@ -20,7 +20,7 @@ import warnings
 from dataclasses import dataclass
 from typing import Sequence
 import numpy as np
-from scipy.linalg import cho_solve, cholesky, solve_triangular
+from scipy.linalg import blas, cho_solve, cholesky, lapack, solve_triangular
 from scipy.optimize import minimize
 from scipy.spatial.distance import cdist, pdist, squareform
 from sklearn.exceptions import ConvergenceWarning
@@ -51,9 +51,12 @@ def negative_log_likelihood(theta: np.ndarray, u: np.ndarray, z: np.ndarray) -> 
     sum_ij W_ij (x_ik - x_jk)^2 = 2 (W 1) . x_k^2 - 2 x_k . W x_k for symmetric W = inner * W0."""
     amplitude, length, noise = math.exp(theta[0]), np.exp(theta[1:-1]), math.exp(theta[-1])
     n = len(u)
-    r = math.sqrt(5.0) * squareform(pdist(u / length))
-    e = np.exp(-r)
-    k_matern = amplitude * (1.0 + r + r * r / 3.0) * e
+    condensed = math.sqrt(5.0) * pdist(u / length)  # the kernel's arrays in condensed form: half the exp
+    decay = np.exp(-condensed)
+    r, e = squareform(condensed), squareform(decay)
+    np.fill_diagonal(e, 1.0)
+    k_matern = squareform(amplitude * (1.0 + condensed + condensed * condensed / 3.0) * decay)
+    np.fill_diagonal(k_matern, amplitude)
     K = k_matern.copy()
     K[np.diag_indices(n)] += noise + JITTER
     try:
@@ -62,13 +65,22 @@ def negative_log_likelihood(theta: np.ndarray, u: np.ndarray, z: np.ndarray) -> 
         return math.inf, np.zeros_like(theta)
     alpha = cho_solve((L, True), z, check_finite=False)
     lml = -0.5 * float(z @ alpha) - float(np.log(np.diag(L)).sum()) - 0.5 * n * math.log(2.0 * math.pi)
-    inner = np.outer(alpha, alpha) - cho_solve((L, True), np.eye(n), check_finite=False)
+    inner = np.outer(alpha, alpha) - _inverse(L)
     weighted = inner * ((5.0 * amplitude / 3.0) * (1.0 + r) * e)
     x = u - u.mean(axis=0)  # translation invariant; smaller sums
     lengths = ((weighted.sum(axis=1) @ (x * x)) - np.einsum("id,id->d", x, weighted @ x)) / (length * length)
     gradient = np.concatenate([[0.5 * float(np.sum(inner * k_matern))], lengths,
                                [0.5 * noise * float(np.trace(inner))]])
     return -lml, -gradient
+
+
+def _inverse(L: np.ndarray) -> np.ndarray:
+    """K^-1 from its lower Cholesky factor L (LAPACK potri: half the work of solving for the identity)."""
+    inverse, info = lapack.dpotri(L, lower=1)
+    if info != 0:
+        return cho_solve((L, True), np.eye(len(L)), check_finite=False)
+    lower = np.tril(inverse)
+    return lower + np.tril(inverse, -1).T
 
 
 def _lbfgs(max_iter: int, u: np.ndarray, z: np.ndarray):
@@ -193,16 +205,23 @@ def condition(fitted: FittedGP, u: np.ndarray, y: np.ndarray) -> FittedGP:
 class Stack:
     """Several fitted GPs on the same training inputs, predicted together: one distance
     computation and one set of array operations for all of them (the acquisition search calls
-    every model at every step, and per-call overhead, not arithmetic, dominated)."""
+    every model at every step, and per-call overhead, not arithmetic, dominated). GPs with the
+    same hyperparameters (e.g. two constraints that are affine functions of one quantity, see
+    the BO driver) share one kernel row and one pair of triangular solves per point: their
+    Cholesky factors are equal, only ``alpha`` differs."""
 
     def __init__(self, fitted: Sequence[FittedGP]):
         self.X = fitted[0].gp.X_train_
         factors = [f._factors() for f in fitted]
-        self.amplitude = np.array([a for a, _, _ in factors])[:, None, None]  # (M, 1, 1)
-        self.inv_l2 = np.array([np.broadcast_to(1.0 / (l * l), self.X.shape[1]) for _, l, _ in factors])  # (M, d)
-        self.noise = np.array([s for _, _, s in factors])[:, None]
+        keys = [(a, tuple(np.broadcast_to(l, self.X.shape[1])), s) for a, l, s in factors]
+        unique = list(dict.fromkeys(keys))
+        self.kernel_of = np.array([unique.index(k) for k in keys])  # model -> its kernel
+        first = [keys.index(k) for k in unique]
+        self.amplitude = np.array([factors[i][0] for i in first])[:, None, None]  # (K, 1, 1)
+        self.inv_l2 = np.array([1.0 / np.square(k[1]) for k in unique])  # (K, d)
+        self.noise = np.array([factors[i][2] for i in first])[:, None]
         self.alpha = np.array([f.gp.alpha_ for f in fitted])  # (M, n)
-        self.L = [np.asfortranarray(f.gp.L_) for f in fitted]
+        self.L = [np.asfortranarray(fitted[i].gp.L_) for i in first]
         self.y_mean = np.array([f.y_mean for f in fitted])[:, None]
         self.y_std = np.array([f.y_std for f in fitted])[:, None]
 
@@ -211,27 +230,34 @@ class Stack:
         return a.gp.X_train_ is b.gp.X_train_ or (a.gp.X_train_.shape == b.gp.X_train_.shape
                                                   and np.array_equal(a.gp.X_train_, b.gp.X_train_))
 
+    @staticmethod
+    def _solve(L: np.ndarray, b: np.ndarray, trans: int) -> np.ndarray:
+        """L^-1 b (trans 0) or L^-T b (trans 1), b (n, m); one point through BLAS trsv directly."""
+        if b.shape[1] == 1:
+            return blas.dtrsv(L, b[:, 0], lower=1, trans=trans)[:, None]
+        return solve_triangular(L, b, lower=True, trans=trans, check_finite=False)
+
     def predict(self, u: np.ndarray, *, gradient: bool = False):
         """Means and standard deviations (M, m) at ``u`` (m, n_var); with ``gradient``, also
         their gradients (M, m, n_var) (the formulas of :meth:`FittedGP.predict_gradient`)."""
         u = np.atleast_2d(u)
         diff = u[:, None, :] - self.X[None, :, :]  # (m, n, d)
-        r = np.sqrt(5.0 * np.einsum("knd,Md->Mkn", diff * diff, self.inv_l2))  # (M, m, n)
+        r = np.sqrt(5.0 * np.matmul(diff * diff, self.inv_l2.T)).transpose(2, 0, 1)  # (K, m, n)
         e = np.exp(-r)
         k_trans = self.amplitude * (1.0 + r + r * r / 3.0) * e
-        mean = np.einsum("Mkn,Mn->Mk", k_trans, self.alpha)
-        v = [solve_triangular(L, k.T, lower=True, check_finite=False) for L, k in zip(self.L, k_trans)]  # (n, m) each
+        of = self.kernel_of
+        mean = np.einsum("Mkn,Mn->Mk", k_trans[of], self.alpha)
+        v = [self._solve(L, k.T, 0) for L, k in zip(self.L, k_trans)]  # (n, m) each
         var = self.amplitude[:, :, 0] + self.noise - np.array([np.einsum("ij,ij->j", vi, vi) for vi in v])
         std = np.sqrt(np.maximum(var, 1e-24))
         if not gradient:
-            return self.y_mean + self.y_std * mean, self.y_std * std
-        w = np.array([solve_triangular(L, vi, lower=True, trans="T", check_finite=False).T
-                      for L, vi in zip(self.L, v)])  # (M, m, n): K^-1 k
-        c = (-5.0 / 3.0) * self.amplitude * (1.0 + r) * e  # (M, m, n)
-        d_mean = np.matmul((c * self.alpha[:, None, :]).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (M, m, d)
-        d_var = -2.0 * np.matmul((c * w).transpose(1, 0, 2), diff).transpose(1, 0, 2)
-        d_mean *= self.inv_l2[:, None, :]
+            return self.y_mean + self.y_std * mean, self.y_std * std[of]
+        w = np.array([self._solve(L, vi, 1).T for L, vi in zip(self.L, v)])  # (K, m, n): K^-1 k
+        c = (-5.0 / 3.0) * self.amplitude * (1.0 + r) * e  # (K, m, n)
+        d_mean = np.matmul((c[of] * self.alpha[:, None, :]).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (M, m, d)
+        d_var = -2.0 * np.matmul((c * w).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (K, m, d)
+        d_mean *= self.inv_l2[of][:, None, :]
         d_var *= self.inv_l2[:, None, :]
         d_std = np.where((var > 1e-24)[:, :, None], d_var / (2.0 * std[:, :, None]), 0.0)
         s = self.y_std[:, :, None]
-        return self.y_mean + self.y_std * mean, self.y_std * std, s * d_mean, s * d_std
+        return self.y_mean + self.y_std * mean, self.y_std * std[of], s * d_mean, s * d_std[of]

@@ -42,6 +42,15 @@ from pcopt.evaluation import Status
 from . import _acquisition, _parego, _surrogate
 from ._common import UnitCube, scalariser
 
+AFFINE_TOLERANCE = 1e-9  # standardised units: two constraints this close (or opposite) share hyperparameters
+
+
+def _affine(a: np.ndarray, b: np.ndarray) -> bool:
+    """b = p + q a on every point (q != 0), to 1e-9 of b's spread: after standardisation the two
+    are equal or opposite, so their likelihoods and fitted hyperparameters are the same."""
+    za, zb = (a - a.mean()) / (a.std() or 1.0), (b - b.mean()) / (b.std() or 1.0)
+    return bool(a.std() > 0 and b.std() > 0 and min(np.abs(za - zb).max(), np.abs(za + zb).max()) < AFFINE_TOLERANCE)
+
 
 class BayesOptDriver(Driver):
     name = "bo"
@@ -61,6 +70,10 @@ class BayesOptDriver(Driver):
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
         Option(name="search", type=str, default="separate",
                doc='acquisition starts climb in one L-BFGS-B run ("joint") or one run each ("separate")'),
+        Option(name="acq_ftol", type=float, default=1e-4, low=0.0, high=1.0,
+               doc="a separate start stops once -log acquisition falls by less than this fraction per step"),
+        Option(name="acq_gtol", type=float, default=1e-3, low=0.0, high=1e3,
+               doc="or once no component of its projected gradient (unit cube) exceeds this"),
         Option(name="refit_start", type=str, default="default",
                doc='a refit starts from "previous" (the last fit of that model, length scales capped) or "default"'),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
@@ -178,7 +191,13 @@ class BayesOptDriver(Driver):
                     samples=rng.standard_normal((s["mc_samples"], F.shape[1])))
         for j in range(self.G.shape[1]):
             if np.any(self.G[self.ok, j] > 0.0):
-                models[f"g{j}"] = fit(f"g{j}", U, self.G[self.ok, j])
+                g = self.G[self.ok, j]
+                twin = next((name for name, model in models.items() if name.startswith("g") and _affine(model.y, g)), None)
+                if twin is None:
+                    models[f"g{j}"] = fit(f"g{j}", U, g)
+                else:  # an affine function of a modelled constraint: its hyperparameters, no likelihood search
+                    models[f"g{j}"] = _surrogate.GPModel.fit(U, g, theta=models[twin].theta)
+                    self.theta[f"g{j}"] = models[twin].theta
         if not self.ok.all():
             models["failure"] = fit("failure", self.U, np.where(self.ok, -1.0, 1.0))
         if refit:
@@ -206,7 +225,7 @@ class BayesOptDriver(Driver):
                                                      best, s["xi"])
             found = _acquisition.maximise(acquisition, n_var=self.problem.n_var, rng=rng, anchors=anchors,
                                           n_candidates=s["n_candidates"], n_starts=s["n_starts"],
-                                          joint=s["search"] == "joint")
+                                          joint=s["search"] == "joint", ftol=s["acq_ftol"], gtol=s["acq_gtol"])
             u = next((u for _, u in found if self.cube.key(u) not in taken), None)
             u = self.cube.unseen(found[0][1], taken, rng) if u is None else u
             taken.add(self.cube.key(u))

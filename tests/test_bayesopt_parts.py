@@ -118,3 +118,62 @@ def test_warm_started_fit_judges_an_input_again():
     cold, warm = _gp.fit(u, y), _gp.fit(u, y, start=irrelevant)
     assert np.exp(warm.theta[1]) < 2.0 and np.exp(warm.theta[2:4]).min() > 10.0
     assert warm.gp.log_marginal_likelihood_value_ == pytest.approx(cold.gp.log_marginal_likelihood_value_, rel=1e-3)
+
+
+def test_stack_predicts_each_gp_as_alone_and_shares_equal_kernels():
+    """GPs on the same inputs predicted together give each GP's own posterior and gradients;
+    two GPs with the same hyperparameters share one kernel (one pair of solves per point)."""
+    rng = np.random.default_rng(4)
+    u = rng.uniform(size=(40, 3))
+    a = _gp.fit(u, np.sin(4 * u[:, 0]) + u[:, 2])
+    b = _gp.fit(u, 3.0 - 2.0 * np.cos(3 * u[:, 1]), theta=a.theta)  # a's hyperparameters, other data
+    c = _gp.fit(u, u[:, 1] ** 2 - u[:, 0])
+    stack = _gp.Stack([a, b, c])
+    assert list(stack.kernel_of) == [0, 0, 1]
+    for query in (rng.uniform(size=(1, 3)), rng.uniform(size=(5, 3))):  # one point takes the BLAS trsv path
+        together = stack.predict(query, gradient=True)
+        for row, fitted in enumerate((a, b, c)):
+            alone = fitted.predict_gradient(query)
+            for x, y in zip(together, alone):
+                # the fits sit at the noise floor (K's condition ~1e12): round-off, not formulas, differs
+                assert np.max(np.abs(x[row] - y)) <= 1e-4 * np.max(np.abs(y))
+        assert all(np.allclose(x, y) for x, y in zip(stack.predict(query), together[:2]))
+
+
+def test_affine_constraints_share_one_fit():
+    """The two sides of a window on one quantity (g0 = q - high, g1 = low - q) are affine in each
+    other: the second constraint's GP takes the first one's hyperparameters, and its posterior
+    is the first one's reflected (the fit it would have got, without the likelihood search)."""
+    from pcopt.driver import make_driver
+    from pcopt.problem import Constraint, Objective, Outcome, Problem, Variable
+    from pcopt.solvers import bayesopt
+
+    class Window(Problem):
+        name = "window"
+
+        def __init__(self):
+            super().__init__(settings={})
+            self.variables = tuple(Variable(name=f"x{i}", lower=0.0, upper=1.0, resolution=1e-6) for i in range(3))
+            self.objectives = (Objective(name="f"),)
+            self.constraints = (Constraint(name="high"), Constraint(name="low"), Constraint(name="other"))
+
+        def _evaluate(self, x):
+            q = x[0] + 0.3 * math.sin(4 * x[1])
+            return Outcome(objectives=((x[0] - 0.5) ** 2 + x[2] ** 2,),
+                           constraints=(q - 0.9, 0.3 - q, 0.2 - x[1] * x[2]))
+
+    assert bayesopt._affine(np.array([1.0, 2.0, 4.0]), np.array([7.0, 5.0, 1.0]))
+    assert not bayesopt._affine(np.array([1.0, 2.0, 4.0]), np.array([1.0, 4.0, 16.0]))
+    problem = Window()
+    driver = make_driver("bo", problem, {"n_init": 12, "n_iterations": 1, "seed": 0, "n_candidates": 50})
+    while not driver.done:
+        x = driver.ask()
+        driver.tell(x, [problem.evaluate(xi) for xi in x])
+    assert {"g0", "g1", "g2"} <= set(driver.modelled)
+    assert driver.theta["g1"] == driver.theta["g0"] and driver.theta["g2"] != driver.theta["g0"]
+    u, G = driver.U[driver.ok], driver.G[driver.ok]
+    g0 = _gp.fit(u, G[:, 0], theta=driver.theta["g0"])
+    g1 = _gp.fit(u, G[:, 1], theta=driver.theta["g1"])
+    query = np.random.default_rng(0).uniform(size=(6, 3))
+    (m0, s0), (m1, s1) = g0.predict(query), g1.predict(query)
+    assert np.allclose(m1, -0.6 - m0, atol=1e-9) and np.allclose(s1, s0, rtol=1e-9)
