@@ -31,6 +31,8 @@ LENGTH_SCALE_BOUNDS = (1e-2, 1e2)  # unit-cube lengths
 NOISE_BOUNDS = (1e-8, 1e-1)  # variance, in standardised output units
 AMPLITUDE_BOUNDS = (1e-3, 1e3)
 JITTER = 1e-8  # added to the kernel diagonal
+SCREEN_BATCH = 64  # Stack.predict: batches this large without gradients (the acquisition's random screen)
+# use the expanded squared distance, whose round-off (~1e-8 of r near the data) only ranks starts
 WARM_LENGTH_MAX = 1.0  # unit-cube length: a warm start's length scales begin at most here (*assumption*)
 
 
@@ -222,6 +224,8 @@ class Stack:
         self.noise = np.array([factors[i][2] for i in first])[:, None]
         self.alpha = np.array([f.gp.alpha_ for f in fitted])  # (M, n)
         self.L = [np.asfortranarray(fitted[i].gp.L_) for i in first]
+        self.X_scaled = self.X[None, :, :] * np.sqrt(self.inv_l2)[:, None, :]  # (K, n, d): x / l per kernel
+        self.X_norm2 = np.einsum("knd,knd->kn", self.X_scaled, self.X_scaled)
         self.y_mean = np.array([f.y_mean for f in fitted])[:, None]
         self.y_std = np.array([f.y_std for f in fitted])[:, None]
 
@@ -241,10 +245,22 @@ class Stack:
         """Means and standard deviations (M, m) at ``u`` (m, n_var); with ``gradient``, also
         their gradients (M, m, n_var) (the formulas of :meth:`FittedGP.predict_gradient`)."""
         u = np.atleast_2d(u)
-        diff = u[:, None, :] - self.X[None, :, :]  # (m, n, d)
-        r = np.sqrt(5.0 * np.matmul(diff * diff, self.inv_l2.T)).transpose(2, 0, 1)  # (K, m, n)
+        if not gradient and len(u) >= SCREEN_BATCH:  # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: no (m, n, d) array
+            scaled = u[None, :, :] * np.sqrt(self.inv_l2)[:, None, :]  # (K, m, d)
+            r2 = np.matmul(scaled, self.X_scaled.transpose(0, 2, 1))
+            r2 *= -2.0
+            r2 += np.einsum("kmd,kmd->km", scaled, scaled)[:, :, None] + self.X_norm2[:, None, :]
+            r = np.sqrt(5.0 * np.maximum(r2, 0.0))  # (K, m, n)
+        else:
+            diff = u[:, None, :] - self.X[None, :, :]  # (m, n, d)
+            r = np.sqrt(5.0 * np.matmul(diff * diff, self.inv_l2.T)).transpose(2, 0, 1)  # (K, m, n)
         e = np.exp(-r)
-        k_trans = self.amplitude * (1.0 + r + r * r / 3.0) * e
+        k_trans = r / 3.0  # a (1 + r + r^2 / 3) e^-r = a (1 + r (1 + r / 3)) e^-r, in place
+        k_trans += 1.0
+        k_trans *= r
+        k_trans += 1.0
+        k_trans *= e
+        k_trans *= self.amplitude
         of = self.kernel_of
         mean = np.einsum("Mkn,Mn->Mk", k_trans[of], self.alpha)
         v = [self._solve(L, k.T, 0) for L, k in zip(self.L, k_trans)]  # (n, m) each

@@ -136,8 +136,12 @@ def test_stack_predicts_each_gp_as_alone_and_shares_equal_kernels():
             alone = fitted.predict_gradient(query)
             for x, y in zip(together, alone):
                 # the fits sit at the noise floor (K's condition ~1e12): round-off, not formulas, differs
-                assert np.max(np.abs(x[row] - y)) <= 1e-4 * np.max(np.abs(y))
+                assert np.max(np.abs(x[row] - y)) <= 1e-4 * np.max(np.abs(y)) + 1e-6 * fitted.y_std
         assert all(np.allclose(x, y) for x, y in zip(stack.predict(query), together[:2]))
+    screen = rng.uniform(size=(_gp.SCREEN_BATCH + 1, 3))  # the expanded squared distances
+    for row, fitted in enumerate((a, b, c)):
+        for x, y in zip(stack.predict(screen), fitted.predict(screen)):
+            assert np.max(np.abs(x[row] - y)) <= 1e-4 * np.max(np.abs(y)) + 1e-6 * fitted.y_std
 
 
 def test_affine_constraints_share_one_fit():
