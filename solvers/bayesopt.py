@@ -7,11 +7,13 @@
 - Each round fits GPs (:mod:`._gp`: Matérn-5/2 ARD, unit-cube inputs, standardised outputs)
   to the objective(s) and one per constraint, and proposes ``batch_size`` designs maximising
   EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B on its analytic
-  gradient, the GPs on the same inputs predicted together; designs 2..q of a
+  gradient (:mod:`._acquisition`: the best of ``n_candidates`` random points and the three
+  best designs nudged as starts, each run stopped by ``acq_ftol`` / ``acq_gtol``), the GPs on
+  the same inputs predicted together; designs 2..q of a
   round use the Kriging believer (the GPs, hyperparameters fixed, are conditioned on their
   own mean at the designs already picked). Hyperparameters are refitted once the data has
-  grown by ``refit_growth`` (10 %) since the last fit, each model's fit starting from its
-  previous hyperparameters (``refit_start = "previous"``; length scales capped, see
+  grown by ``refit_growth`` (20 %) since the last fit, from the default start (or each
+  model's previous hyperparameters, ``refit_start = "previous"``; length scales capped, see
   :mod:`._gp`); in between, the GPs keep them and are conditioned on the new data only (a
   fit costs O(n^3) per likelihood evaluation).
 - Multi-objective problems (unless ``objective`` or ``weights`` picks one scalar cost):
@@ -22,7 +24,11 @@
 - Failed evaluations have no objective values: they are left out of the objective and
   constraint GPs and enter as infeasible data of one more "failure" constraint GP
   (+1 failed, -1 succeeded), so the acquisition steers away from where designs fail.
-  A constraint never violated by any successful evaluation gets no GP (P = 1).
+  A constraint never violated by any successful evaluation gets no GP (P = 1). A constraint
+  that is an affine function of an earlier modelled one on every successful evaluation (the
+  two sides of one window, e.g. F_m's lower and upper limits; standardised values equal or
+  opposite to ``AFFINE_TOLERANCE``) takes that one's hyperparameters instead of a likelihood
+  search: the likelihood is the same function of them, so the fit would find the same.
 - Never repeats: a proposal whose snapped design was already evaluated or proposed is
   replaced by the next local optimum, or jittered until new.
 - Determinism: round r draws from ``default_rng([seed, r])``; the state holds the data told
@@ -58,7 +64,7 @@ class BayesOptDriver(Driver):
         Option(name="n_init", type=int, default=0, low=0, high=100_000, doc="initial Latin hypercube size (0: 2 n_var + 2)"),
         Option(name="batch_size", type=int, default=1, low=1, high=1000, doc="designs proposed per round (q)"),
         Option(name="n_iterations", type=int, default=100, low=0, high=1_000_000, doc="acquisition rounds"),
-        Option(name="n_candidates", type=int, default=500, low=1, high=1_000_000, doc="random points scored to pick starts"),
+        Option(name="n_candidates", type=int, default=200, low=1, high=1_000_000, doc="random points scored to pick starts"),
         Option(name="n_starts", type=int, default=5, low=1, high=1000, doc="L-BFGS-B starts per proposal"),
         Option(name="rho", type=float, default=0.05, low=0.0, high=10.0, doc="ParEGO augmentation"),
         Option(name="weight_rule", type=str, default="gaps", doc='ParEGO weights: "gaps" (aimed at holes of the front) or "uniform"'),
@@ -66,13 +72,13 @@ class BayesOptDriver(Driver):
                doc='"objectives": one GP per objective, scalarised inside the acquisition; "scalar": one GP of the scalarised values'),
         Option(name="mc_samples", type=int, default=64, low=2, high=100_000, doc="normal samples for the scalarised moments"),
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
-        Option(name="refit_growth", type=float, default=0.1, low=0.0, high=100.0,
+        Option(name="refit_growth", type=float, default=0.2, low=0.0, high=100.0,
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
         Option(name="search", type=str, default="separate",
                doc='acquisition starts climb in one L-BFGS-B run ("joint") or one run each ("separate")'),
-        Option(name="acq_ftol", type=float, default=1e-4, low=0.0, high=1.0,
+        Option(name="acq_ftol", type=float, default=1e-3, low=0.0, high=1.0,
                doc="a separate start stops once -log acquisition falls by less than this fraction per step"),
-        Option(name="acq_gtol", type=float, default=1e-3, low=0.0, high=1e3,
+        Option(name="acq_gtol", type=float, default=1e-2, low=0.0, high=1e3,
                doc="or once no component of its projected gradient (unit cube) exceeds this"),
         Option(name="refit_start", type=str, default="default",
                doc='a refit starts from "previous" (the last fit of that model, length scales capped) or "default"'),
