@@ -49,34 +49,36 @@ class ConstrainedEI:
         for i, leaf in enumerate(leaves):
             group = next((g for g in groups if _gp.Stack.same_inputs(leaves[g[0]].gp, leaf.gp)), None)
             group.append(i) if group is not None else groups.append([i])
-        self._stacks = [(_gp.Stack([leaves[i].gp for i in g]), g) for g in groups]
-        self._n_leaves = len(leaves)
+        self._stacks = [_gp.Stack([leaves[i].gp for i in g]) for g in groups]
+        order = [i for g in groups for i in g]
+        self._leaf_rows = np.argsort(order)  # leaf i's row among the stacks' concatenated outputs
+        self._in_order = order == sorted(order)
 
-    def _moments(self, u: np.ndarray, gradient: bool) -> list:
-        """Per model (constraints, then the objective's GPs): its predict or predict_gradient."""
-        out = [None] * self._n_leaves
-        for stack, members in self._stacks:
-            arrays = stack.predict(u, gradient=gradient)
-            for row, i in enumerate(members):
-                out[i] = tuple(a[row] for a in arrays)
-        return out
+    def _moments(self, u: np.ndarray, gradient: bool) -> list[np.ndarray]:
+        """Every model's (constraints, then the objective's GPs) mean, std (L, m) and, with
+        ``gradient``, their gradients (L, m, n_var), one row per model."""
+        parts = [stack.predict(u, gradient=gradient) for stack in self._stacks]
+        if len(parts) == 1:
+            arrays = list(parts[0])
+        else:
+            arrays = [np.concatenate([p[i] for p in parts]) for i in range(len(parts[0]))]
+        return arrays if self._in_order else [a[self._leaf_rows] for a in arrays]
 
-    def _objective(self, moments: list, gradient: bool):
-        own = moments[len(self.constraints):]
+    def _objective(self, moments: list[np.ndarray], gradient: bool):
+        own = [a[len(self.constraints):] for a in moments]
         if not isinstance(self.objective, ChebyshevModel):
-            return own[0]
-        stacked = [np.stack([m[i] for m in own], axis=1) for i in range(4 if gradient else 2)]
+            return tuple(a[0] for a in own)
+        stacked = [own[0].T, own[1].T] + ([own[2].transpose(1, 0, 2), own[3].transpose(1, 0, 2)] if gradient else [])
         return self.objective.combine_gradient(*stacked) if gradient else self.objective.combine(*stacked)
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
         u = np.atleast_2d(u)
         moments = self._moments(u, gradient=False)
-        value = np.zeros(len(u))
-        for mean, std in moments[: len(self.constraints)]:
-            value += log_ndtr(-mean / std)
+        c = len(self.constraints)
+        value = np.sum(log_ndtr(-moments[0][:c] / moments[1][:c]), axis=0) if c else np.zeros(len(u))
         if self.best is not None:
             mean, std = self._objective(moments, gradient=False)
-            value += np.log(std) + log_h((self.best - self.xi - mean) / std)
+            value = value + np.log(std) + log_h((self.best - self.xi - mean) / std)
         return value
 
     def value_and_gradient(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,20 +87,23 @@ class ConstrainedEI:
         d log Phi(z) / dz = phi(z) / Phi(z); d log h(z) / dz = Phi(z) / h(z)."""
         u = np.atleast_2d(u)
         moments = self._moments(u, gradient=True)
-        value, gradient = np.zeros(len(u)), np.zeros(u.shape)
-        for mean, std, d_mean, d_std in moments[: len(self.constraints)]:
+        c = len(self.constraints)
+        if c:  # all constraints at once: z = -mean / std, (c, m)
+            mean, std, d_mean, d_std = (a[:c] for a in moments)
             z = -mean / std
             log_cdf = log_ndtr(z)
-            value += log_cdf
-            d_z = (-d_mean - z[:, None] * d_std) / std[:, None]  # z = -mean / std
-            gradient += np.exp(-0.5 * z * z - _LOG_SQRT_2PI - log_cdf)[:, None] * d_z
+            value = log_cdf.sum(axis=0)
+            d_z = (-d_mean - z[:, :, None] * d_std) / std[:, :, None]
+            gradient = np.einsum("cm,cmd->md", np.exp(-0.5 * z * z - _LOG_SQRT_2PI - log_cdf), d_z)
+        else:
+            value, gradient = np.zeros(len(u)), np.zeros(u.shape)
         if self.best is not None:
             mean, std, d_mean, d_std = self._objective(moments, gradient=True)
             z = (self.best - self.xi - mean) / std
             log_hz = log_h(z)
-            value += np.log(std) + log_hz
+            value = value + np.log(std) + log_hz
             d_z = (-d_mean - z[:, None] * d_std) / std[:, None]
-            gradient += d_std / std[:, None] + np.exp(log_ndtr(z) - log_hz)[:, None] * d_z
+            gradient = gradient + d_std / std[:, None] + np.exp(log_ndtr(z) - log_hz)[:, None] * d_z
         return value, gradient
 
 

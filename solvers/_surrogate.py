@@ -89,11 +89,10 @@ class ChebyshevModel:
         slope = self.rho * self.weights / self.scale + np.where(
             np.arange(len(self.weights)) == active[..., None], self.weights / self.scale, 0.0)  # (n, s, m)
         # d value_s = sum_i slope_si (d mean_i + sample_si d std_i)
-        d_values = (np.einsum("nsm,nmd->nsd", slope, d_mean)
-                    + np.einsum("nsm,nmd->nsd", slope * self.samples[None, :, :], d_std))
+        d_values = np.matmul(slope, d_mean) + np.matmul(slope * self.samples[None, :, :], d_std)  # (n, s, d)
         v_mean, v_std = values.mean(axis=1), values.std(axis=1)
         spread = v_std > 1e-12
-        d_v_std = np.einsum("ns,nsd->nd", values - v_mean[:, None], d_values) / (
+        d_v_std = np.matmul((values - v_mean[:, None])[:, None, :], d_values)[:, 0, :] / (
             len(self.samples) * np.where(spread, v_std, 1.0))[:, None]
         return v_mean, np.maximum(v_std, 1e-12), d_values.mean(axis=1), np.where(spread[:, None], d_v_std, 0.0)
 
