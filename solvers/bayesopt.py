@@ -12,7 +12,7 @@
   the same inputs predicted together; designs 2..q of a
   round use the Kriging believer (the GPs, hyperparameters fixed, are conditioned on their
   own mean at the designs already picked). Hyperparameters are refitted once the data has
-  grown by ``refit_growth`` (20 %) since the last fit, from the default start (or each
+  grown by ``refit_growth`` (10 %) since the last fit, from the default start (or each
   model's previous hyperparameters, ``refit_start = "previous"``; length scales capped, see
   :mod:`._gp`); in between, the GPs keep them and are conditioned on the new data only (a
   fit costs O(n^3) per likelihood evaluation).
@@ -72,7 +72,7 @@ class BayesOptDriver(Driver):
                doc='"objectives": one GP per objective, scalarised inside the acquisition; "scalar": one GP of the scalarised values'),
         Option(name="mc_samples", type=int, default=64, low=2, high=100_000, doc="normal samples for the scalarised moments"),
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
-        Option(name="refit_growth", type=float, default=0.2, low=0.0, high=100.0,
+        Option(name="refit_growth", type=float, default=0.1, low=0.0, high=100.0,
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
         Option(name="search", type=str, default="separate",
                doc='acquisition starts climb in one L-BFGS-B run ("joint") or one run each ("separate")'),
