@@ -7,11 +7,13 @@
 - Each round fits GPs (:mod:`._gp`: Matérn-5/2 ARD, unit-cube inputs, standardised outputs)
   to the objective(s) and one per constraint, and proposes ``batch_size`` designs maximising
   EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B on its analytic
-  gradient, the GPs on the same inputs predicted together; designs 2..q of a
+  gradient (:mod:`._acquisition`: the best of ``n_candidates`` random points and the three
+  best designs nudged as starts, each run stopped by ``acq_ftol`` / ``acq_gtol``), the GPs on
+  the same inputs predicted together; designs 2..q of a
   round use the Kriging believer (the GPs, hyperparameters fixed, are conditioned on their
   own mean at the designs already picked). Hyperparameters are refitted once the data has
-  grown by ``refit_growth`` (10 %) since the last fit, each model's fit starting from its
-  previous hyperparameters (``refit_start = "previous"``; length scales capped, see
+  grown by ``refit_growth`` (10 %) since the last fit, from the default start (or each
+  model's previous hyperparameters, ``refit_start = "previous"``; length scales capped, see
   :mod:`._gp`); in between, the GPs keep them and are conditioned on the new data only (a
   fit costs O(n^3) per likelihood evaluation).
 - Multi-objective problems (unless ``objective`` or ``weights`` picks one scalar cost):
@@ -22,7 +24,11 @@
 - Failed evaluations have no objective values: they are left out of the objective and
   constraint GPs and enter as infeasible data of one more "failure" constraint GP
   (+1 failed, -1 succeeded), so the acquisition steers away from where designs fail.
-  A constraint never violated by any successful evaluation gets no GP (P = 1).
+  A constraint never violated by any successful evaluation gets no GP (P = 1). A constraint
+  that is an affine function of an earlier modelled one on every successful evaluation (the
+  two sides of one window, e.g. F_m's lower and upper limits; standardised values equal or
+  opposite to ``AFFINE_TOLERANCE``) takes that one's hyperparameters instead of a likelihood
+  search: the likelihood is the same function of them, so the fit would find the same.
 - Never repeats: a proposal whose snapped design was already evaluated or proposed is
   replaced by the next local optimum, or jittered until new.
 - Determinism: round r draws from ``default_rng([seed, r])``; the state holds the data told
@@ -42,6 +48,15 @@ from pcopt.evaluation import Status
 from . import _acquisition, _parego, _surrogate
 from ._common import UnitCube, scalariser
 
+AFFINE_TOLERANCE = 1e-9  # standardised units: two constraints this close (or opposite) share hyperparameters
+
+
+def _affine(a: np.ndarray, b: np.ndarray) -> bool:
+    """b = p + q a on every point (q != 0), to 1e-9 of b's spread: after standardisation the two
+    are equal or opposite, so their likelihoods and fitted hyperparameters are the same."""
+    za, zb = (a - a.mean()) / (a.std() or 1.0), (b - b.mean()) / (b.std() or 1.0)
+    return bool(a.std() > 0 and b.std() > 0 and min(np.abs(za - zb).max(), np.abs(za + zb).max()) < AFFINE_TOLERANCE)
+
 
 class BayesOptDriver(Driver):
     name = "bo"
@@ -49,7 +64,7 @@ class BayesOptDriver(Driver):
         Option(name="n_init", type=int, default=0, low=0, high=100_000, doc="initial Latin hypercube size (0: 2 n_var + 2)"),
         Option(name="batch_size", type=int, default=1, low=1, high=1000, doc="designs proposed per round (q)"),
         Option(name="n_iterations", type=int, default=100, low=0, high=1_000_000, doc="acquisition rounds"),
-        Option(name="n_candidates", type=int, default=500, low=1, high=1_000_000, doc="random points scored to pick starts"),
+        Option(name="n_candidates", type=int, default=200, low=1, high=1_000_000, doc="random points scored to pick starts"),
         Option(name="n_starts", type=int, default=5, low=1, high=1000, doc="L-BFGS-B starts per proposal"),
         Option(name="rho", type=float, default=0.05, low=0.0, high=10.0, doc="ParEGO augmentation"),
         Option(name="weight_rule", type=str, default="gaps", doc='ParEGO weights: "gaps" (aimed at holes of the front) or "uniform"'),
@@ -61,6 +76,10 @@ class BayesOptDriver(Driver):
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
         Option(name="search", type=str, default="separate",
                doc='acquisition starts climb in one L-BFGS-B run ("joint") or one run each ("separate")'),
+        Option(name="acq_ftol", type=float, default=1e-4, low=0.0, high=1.0,
+               doc="a separate start stops once -log acquisition falls by less than this fraction per step"),
+        Option(name="acq_gtol", type=float, default=1e-3, low=0.0, high=1e3,
+               doc="or once no component of its projected gradient (unit cube) exceeds this"),
         Option(name="refit_start", type=str, default="default",
                doc='a refit starts from "previous" (the last fit of that model, length scales capped) or "default"'),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
@@ -178,7 +197,13 @@ class BayesOptDriver(Driver):
                     samples=rng.standard_normal((s["mc_samples"], F.shape[1])))
         for j in range(self.G.shape[1]):
             if np.any(self.G[self.ok, j] > 0.0):
-                models[f"g{j}"] = fit(f"g{j}", U, self.G[self.ok, j])
+                g = self.G[self.ok, j]
+                twin = next((name for name, model in models.items() if name.startswith("g") and _affine(model.y, g)), None)
+                if twin is None:
+                    models[f"g{j}"] = fit(f"g{j}", U, g)
+                else:  # an affine function of a modelled constraint: its hyperparameters, no likelihood search
+                    models[f"g{j}"] = _surrogate.GPModel.fit(U, g, theta=models[twin].theta)
+                    self.theta[f"g{j}"] = models[twin].theta
         if not self.ok.all():
             models["failure"] = fit("failure", self.U, np.where(self.ok, -1.0, 1.0))
         if refit:
@@ -206,7 +231,7 @@ class BayesOptDriver(Driver):
                                                      best, s["xi"])
             found = _acquisition.maximise(acquisition, n_var=self.problem.n_var, rng=rng, anchors=anchors,
                                           n_candidates=s["n_candidates"], n_starts=s["n_starts"],
-                                          joint=s["search"] == "joint")
+                                          joint=s["search"] == "joint", ftol=s["acq_ftol"], gtol=s["acq_gtol"])
             u = next((u for _, u in found if self.cube.key(u) not in taken), None)
             u = self.cube.unseen(found[0][1], taken, rng) if u is None else u
             taken.add(self.cube.key(u))
