@@ -22,13 +22,14 @@ from .problem import Problem
 
 @dataclass(frozen=True, kw_only=True)
 class Option:
-    """A declared driver option with type, default and range (inclusive)."""
+    """A declared driver option with type, default, and range (inclusive) or allowed values."""
 
     name: str
     type: type
     default: Any
     low: float | None = None
     high: float | None = None
+    choices: tuple = ()  # the allowed values, if only some are
     doc: str = ""
 
     def validate(self, value: Any) -> Any:
@@ -43,6 +44,8 @@ class Option:
             raise InputError(field=field, reason=f"must be >= {self.low} (got {value!r})")
         if self.high is not None and value > self.high:
             raise InputError(field=field, reason=f"must be <= {self.high} (got {value!r})")
+        if self.choices and value not in self.choices:
+            raise InputError(field=field, reason=f"must be one of {list(self.choices)} (got {value!r})")
         return value
 
 

@@ -42,7 +42,6 @@ from scipy.stats import qmc
 from threadpoolctl import threadpool_limits
 
 from pcopt.driver import Driver, Option
-from pcopt.errors import InputError
 from pcopt.evaluation import Status
 
 from . import _acquisition, _parego, _surrogate
@@ -67,20 +66,20 @@ class BayesOptDriver(Driver):
         Option(name="n_candidates", type=int, default=200, low=1, high=1_000_000, doc="random points scored to pick starts"),
         Option(name="n_starts", type=int, default=5, low=1, high=1000, doc="L-BFGS-B starts per proposal"),
         Option(name="rho", type=float, default=0.05, low=0.0, high=10.0, doc="ParEGO augmentation"),
-        Option(name="weight_rule", type=str, default="gaps", doc='ParEGO weights: "gaps" (aimed at holes of the front) or "uniform"'),
-        Option(name="parego_model", type=str, default="objectives",
+        Option(name="weight_rule", type=str, choices=("gaps", "uniform"), default="gaps", doc='ParEGO weights: "gaps" (aimed at holes of the front) or "uniform"'),
+        Option(name="parego_model", type=str, choices=("objectives", "scalar"), default="objectives",
                doc='"objectives": one GP per objective, scalarised inside the acquisition; "scalar": one GP of the scalarised values'),
         Option(name="mc_samples", type=int, default=64, low=2, high=100_000, doc="normal samples for the scalarised moments"),
         Option(name="xi", type=float, default=0.0, low=0.0, high=1e6, doc="EI margin, objective units"),
         Option(name="refit_growth", type=float, default=0.1, low=0.0, high=100.0,
                doc="refit the GP hyperparameters once the data grew by this fraction (0: every round)"),
-        Option(name="search", type=str, default="separate",
+        Option(name="search", type=str, choices=("joint", "separate"), default="separate",
                doc='acquisition starts climb in one L-BFGS-B run ("joint") or one run each ("separate")'),
         Option(name="acq_ftol", type=float, default=1e-4, low=0.0, high=1.0,
                doc="a separate start stops once -log acquisition falls by less than this fraction per step"),
         Option(name="acq_gtol", type=float, default=1e-3, low=0.0, high=1e3,
                doc="or once no component of its projected gradient (unit cube) exceeds this"),
-        Option(name="refit_start", type=str, default="default",
+        Option(name="refit_start", type=str, choices=("previous", "default"), default="default",
                doc='a refit starts from "previous" (the last fit of that model, length scales capped) or "default"'),
         Option(name="gp_max_iter", type=int, default=200, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
         Option(name="include_reference", type=bool, default=False,
@@ -92,10 +91,6 @@ class BayesOptDriver(Driver):
     # -- set-up -------------------------------------------------------------------------
     def _setup(self) -> None:
         s, p = self.settings, self.problem
-        for name, allowed in (("weight_rule", ("gaps", "uniform")), ("parego_model", ("objectives", "scalar")),
-                              ("refit_start", ("previous", "default")), ("search", ("joint", "separate"))):
-            if s[name] not in allowed:
-                raise InputError(field=f"driver.{name}", reason=f"must be one of {list(allowed)} (got {s[name]!r})")
         self.cube = UnitCube(p)
         single = bool(s["objective"] or s["weights"]) or len(p.objectives) == 1
         self.cost = scalariser(p, objective=s["objective"], weights=s["weights"]) if single else None

@@ -79,12 +79,12 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         Option(name="fit_points", type=int, default=120, low=4, high=1_000_000,
                doc="latest designs the hyperparameters are fitted on (all designs condition the GPs)"),
         Option(name="gp_max_iter", type=int, default=50, low=1, high=100_000, doc="L-BFGS-B iterations per GP fit"),
-        Option(name="screening", type=str, default="improvement",
+        Option(name="screening", type=str, choices=SCREENINGS, default="improvement",
                doc="improvement: hypervolume improvement of the optimistic prediction x probability of "
                    "feasibility; rank: NSGA-II's survival rank of the optimistic prediction"),
-        Option(name="objective_scale", type=str, default="data",
+        Option(name="objective_scale", type=str, choices=SCALES, default="data",
                doc="improvement screening: objectives scaled by the range of the feasible front or of all feasible data"),
-        Option(name="constraint_model", type=str, default="aggregate",
+        Option(name="constraint_model", type=str, choices=CONSTRAINT_MODELS, default="aggregate",
                doc="aggregate: one GP of max_j g_j / s_j; separate: one GP per constraint ever violated "
                    "(improvement screening only)"),
         Option(name="local_share", type=float, default=0.5, low=0.0, high=0.95,
@@ -96,15 +96,6 @@ class SurrogateNSGA2Driver(NSGA2Driver):
     )
 
     def _setup(self) -> None:
-        if self.settings["screening"] not in SCREENINGS:
-            raise InputError(field="driver.screening",
-                             reason=f"must be one of {list(SCREENINGS)} (got {self.settings['screening']!r})")
-        if self.settings["objective_scale"] not in SCALES:
-            raise InputError(field="driver.objective_scale",
-                             reason=f"must be one of {list(SCALES)} (got {self.settings['objective_scale']!r})")
-        if self.settings["constraint_model"] not in CONSTRAINT_MODELS:
-            raise InputError(field="driver.constraint_model",
-                             reason=f"must be one of {list(CONSTRAINT_MODELS)} (got {self.settings['constraint_model']!r})")
         if self.settings["constraint_model"] == "separate" and self.settings["screening"] == "rank":
             raise InputError(field="driver.constraint_model",
                              reason='"separate" needs screening = "improvement" (rank screening ranks the aggregate)')
