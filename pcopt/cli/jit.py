@@ -4,7 +4,6 @@ run calls from Python are compiled ahead of time once (pcopt.fem.aot; ``PCOPT_AO
 off): then a run loads an extension module and never starts numba's compiler."""
 from __future__ import annotations
 
-import dataclasses
 import sys
 import time
 
@@ -62,8 +61,7 @@ def warm_up(command: str) -> float:
     Otherwise a run of a 3-span line on a coarse mesh and time step through numba's JIT,
     announcing a cold cache first."""
     from ..errors import PcoptError
-    from ..model import Scenario, builtin_catenary, builtin_pantograph
-    from ..simulator import simulate
+    from ..fem import aot
 
     start = time.perf_counter()
     if compiled_ahead(command):
@@ -71,10 +69,8 @@ def warm_up(command: str) -> float:
 
         return time.perf_counter() - start
     announce_compilation(command)
-    line = dataclasses.replace(builtin_catenary("en50318-2002"), n_spans=3)
-    coarse = Scenario.at_kmh(200.0, dt=0.01, element_length=5.0, messenger_element_length=10.0, analysis_spans=(2, 2))
     try:
-        simulate(line, builtin_pantograph("en50318-2002"), coarse)
+        aot.small_run()
     except PcoptError:  # the kernels ran (and are loaded) even if this crude run is rejected
         pass
     return time.perf_counter() - start

@@ -221,11 +221,11 @@ def load(directory: Path | None = None) -> dict[str, list[Compiled]]:
         if not table.is_file() or not so.is_file():
             return {}
         info = json.loads(table.read_text())
+        if info["format"] != FORMAT:
+            return {}
         spec = importlib.util.spec_from_file_location(info["module"], so)
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-        if info["format"] != FORMAT:
-            return {}
         return {name: [Compiled(getattr(module, e["symbol"]), e["args"]) for e in exports]
                 for name, exports in info["entries"].items()}
     except Exception:  # noqa: BLE001 - a bad cache file only means the JIT path
@@ -307,21 +307,26 @@ def _build(directory: Path, entries: tuple[str, ...] | None, timeout: float) -> 
     return None
 
 
-def _probe_signatures() -> dict[str, list]:
-    """The distinct argument types of every entry kernel's calls in a small simulation (through
-    numba's JIT, which loads or compiles its cache), by entry name."""
+def small_run() -> None:
+    """A run of a 3-span EN 50318 line on a coarse mesh and time step: it calls every entry kernel
+    (the CLI's warm-up of numba's JIT, the build's probe run)."""
     import dataclasses
 
     from ..model import Scenario, builtin_catenary, builtin_pantograph
     from ..simulator import simulate
 
+    line = dataclasses.replace(builtin_catenary("en50318-2002"), n_spans=3)
+    coarse = Scenario.at_kmh(200.0, dt=0.01, element_length=5.0, messenger_element_length=10.0, analysis_spans=(2, 2))
+    simulate(line, builtin_pantograph("en50318-2002"), coarse)
+
+
+def _probe_signatures() -> dict[str, list]:
+    """The distinct argument types of every entry kernel's calls in :func:`small_run` (through
+    numba's JIT, which loads or compiles its cache), by entry name."""
     global _RECORDING
     _RECORDING = {}
     try:
-        line = dataclasses.replace(builtin_catenary("en50318-2002"), n_spans=3)
-        coarse = Scenario.at_kmh(200.0, dt=0.01, element_length=5.0, messenger_element_length=10.0,
-                                 analysis_spans=(2, 2))
-        simulate(line, builtin_pantograph("en50318-2002"), coarse)
+        small_run()
         return {name: list(dict.fromkeys(sigs)) for name, sigs in _RECORDING.items()}
     finally:
         _RECORDING = None
