@@ -11,7 +11,8 @@ the ``python -c pass`` baseline measured in the same run, and for simulate the m
 (process time - the wall_s it reports): the start-up a user pays on top of the simulation.
 ``--before`` times another checkout (e.g. ``git archive COMMIT`` unpacked) in the same run,
 interleaved, for a before/after table. Also lists the heavy modules ``pcopt --help`` imports
-and the CPU time of importing scipy.signal alone (what the run's filter needs). Targets
+and simulate import, and the CPU time of importing scipy.signal alone (which a run no longer
+needs: pcopt.filters keeps scipy's filter sections, pcopt.fem.filtering applies them). Targets
 (issue 14): ``pcopt --help`` under 0.3 s; simulate within 0.5 s of its own wall_s.
 """
 from __future__ import annotations
@@ -81,9 +82,6 @@ assert aot.available() == (sys.argv[1] == "1"); mark("ahead-of-time module: key 
 if sys.argv[1] == "0":
     from pcopt.fem import band
     band.cholesky(numpy.array([[4.0, 4.0], [1.0, 0.0]])); mark("numba import + its start on the first cached kernel")
-import scipy.linalg; mark("scipy.linalg")
-import scipy.stats; mark("scipy.stats (imported by scipy.signal)")
-import scipy.signal; mark("scipy.signal, the rest")
 from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
 from pcopt.simulator import simulate
 args = builtin_catenary("en50318-2002"), builtin_pantograph("en50318-2002"), Scenario.at_kmh(300.0)
@@ -155,7 +153,7 @@ def main() -> None:
         print(f"{label:<9}{name}: process time - its wall_s = {statistics.median(values):.3f} s"
               + (f" (of which jit_s, loading before the clock: {loading:.3f} s)" if math.isfinite(loading)
                  else " (its wall_s includes loading the kernels)"))
-    print(f"CPU time of importing scipy.signal after numpy (the run's filter needs it): "
+    print(f"CPU time of importing scipy.signal after numpy (a run with kept filter sections does not): "
           f"{statistics.median(scipy_signal):.3f} s")
     for switch, label in (("1", "AOT"), ("0", "JIT")):
         runs = [json.loads(timed(["-c", STAGES, switch], ROOT, {"PCOPT_AOT": switch})[2]) for _ in range(args.repeats)]
@@ -167,7 +165,9 @@ def main() -> None:
           f"(ratio {warm['AOT']['run'] / warm['JIT']['run']:.3f}); integrate alone AOT {warm['AOT']['integrate']:.3f}, "
           f"JIT {warm['JIT']['integrate']:.3f} (ratio {warm['AOT']['integrate'] / warm['JIT']['integrate']:.3f})")
     for label, root in roots.items():
-        print(f"{label:<9}heavy modules imported by pcopt --help: {' '.join(heavy_imports(['--help'], root)) or 'none'}")
+        for argv in (["--help"], SIMULATE[2:]):
+            print(f"{label:<9}heavy modules imported by pcopt {' '.join(argv)}: "
+                  f"{' '.join(heavy_imports(argv, root)) or 'none'}")
 
 
 if __name__ == "__main__":

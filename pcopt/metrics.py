@@ -9,6 +9,8 @@ import math
 import numpy as np
 
 from .errors import InputError
+from .fem.filtering import sosfiltfilt_odd
+from .filters import butterworth_lowpass
 from .model.catenary import Catenary
 from .results import ContactForceStats, WaveIndicators
 
@@ -17,7 +19,8 @@ FILTER_ORDER = 4  # Butterworth order of each pass; filtfilt runs it twice (zero
 
 def lowpass(signal, dt: float, cutoff_hz: float) -> np.ndarray:
     """Zero-phase low-pass of ``signal`` sampled every ``dt`` s: 4th-order Butterworth run
-    forward and backward (:func:`scipy.signal.sosfiltfilt`), so -6 dB at ``cutoff_hz``.
+    forward and backward (as :func:`scipy.signal.sosfiltfilt`, with scipy's sections: pcopt.filters,
+    pcopt.fem.filtering), so -6 dB at ``cutoff_hz``.
 
     The ends are padded by odd reflection over one cut-off period (at least the scipy default,
     at most the signal length - 1), so short signals work; a signal of fewer than 2 samples is
@@ -36,12 +39,10 @@ def lowpass(signal, dt: float, cutoff_hz: float) -> np.ndarray:
         raise InputError(field="signal", reason="contains NaN or infinite values")
     if x.size < 2:
         return x.copy()
-    from scipy.signal import butter, sosfiltfilt  # here: its import costs a CLI command ~0.6 s it may not need
-
-    sos = butter(FILTER_ORDER, cutoff_hz, btype="low", fs=1.0 / dt, output="sos")
+    sos, zi = butterworth_lowpass(FILTER_ORDER, cutoff_hz, dt)
     default_pad = 3 * (2 * sos.shape[0] + 1)
     padlen = min(x.size - 1, max(default_pad, int(math.ceil(1.0 / (cutoff_hz * dt)))))
-    return np.asarray(sosfiltfilt(sos, x, padtype="odd", padlen=padlen))
+    return sosfiltfilt_odd(sos, zi, np.ascontiguousarray(x), padlen)
 
 
 def contact_force_stats(force_raw, force_filtered, mask) -> ContactForceStats:

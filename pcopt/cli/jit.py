@@ -57,7 +57,7 @@ def compiled_ahead(command: str) -> bool:
 
 def warm_up(command: str) -> float:
     """Load (or, on a cold cache, compile) every kernel a run calls; returns the seconds it took.
-    With the ahead-of-time compiled kernels: load them and import the run's filter (scipy.signal).
+    With the ahead-of-time compiled kernels: load them.
     Otherwise a run of a 3-span line on a coarse mesh and time step through numba's JIT,
     announcing a cold cache first."""
     from ..errors import PcoptError
@@ -65,8 +65,6 @@ def warm_up(command: str) -> float:
 
     start = time.perf_counter()
     if compiled_ahead(command):
-        import scipy.signal  # noqa: F401 - what metrics.lowpass imports in the run
-
         return time.perf_counter() - start
     announce_compilation(command)
     try:
