@@ -188,3 +188,21 @@ def test_numba_is_imported_when_a_kernel_first_needs_it():
                          env=dict(os.environ, PYTHONPATH=str(ROOT), PCOPT_AOT="0"))
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ["False", "True", "True", "True"]
+
+
+def test_an_unwritable_cache_folder_is_a_one_line_reason_without_a_probe_run(monkeypatch, tmp_path, capsys):
+    from pcopt.cli import jit
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv(aot.SWITCH_ENV, "1")
+    monkeypatch.setenv(aot.DIR_ENV, str(blocker / "aot"))  # its parent is a file
+    aot.reset()
+    monkeypatch.setattr(aot, "small_run", lambda: pytest.fail("no probe run for a folder it cannot write"))
+    try:
+        assert not jit.compiled_ahead("simulate")
+    finally:
+        aot.reset()
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith(f"pcopt simulate: could not compile ahead of time (cannot create the cache folder {blocker / 'aot'}")
+    assert f"set {aot.DIR_ENV} to a writable folder" in err[-1]

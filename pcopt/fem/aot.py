@@ -289,8 +289,19 @@ def missing_toolchain() -> str | None:
     return None
 
 
+def unwritable(directory: Path) -> str | None:
+    """Why the module cannot be written into ``directory`` (created if missing), or None."""
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"cannot create the cache folder {directory} ({exc.strerror or exc}; set {DIR_ENV} to a writable folder)"
+    if not os.access(directory, os.W_OK | os.X_OK):
+        return f"the cache folder {directory} is not writable (set {DIR_ENV} to a writable folder)"
+    return None
+
+
 def _build(directory: Path, entries: tuple[str, ...] | None, timeout: float) -> str | None:
-    missing = missing_toolchain()
+    missing = unwritable(directory) or missing_toolchain()
     if missing is not None:
         return missing
     root = HERE.parent.parent  # the folder pcopt is imported from, for the subprocess
