@@ -16,7 +16,7 @@ import pytest
 from numba import typeof
 
 import pcopt
-from pcopt.fem import aot, band
+from pcopt.fem import aot, aot_build, band
 from pcopt.fem.bundles import Newmark
 
 ROOT = Path(pcopt.__file__).resolve().parent.parent
@@ -32,8 +32,8 @@ def aot_on(monkeypatch, tmp_path):
     aot.reset()
 
 
-needs_toolchain = pytest.mark.skipif(aot.missing_toolchain() is not None,
-                                     reason=f"cannot build here: {aot.missing_toolchain()}")
+needs_toolchain = pytest.mark.skipif(aot_build.missing_toolchain() is not None,
+                                     reason=f"cannot build here: {aot_build.missing_toolchain()}")
 
 
 def _spd_band(n: int, bw: int, seed: int = 0) -> np.ndarray:
@@ -121,7 +121,7 @@ def test_the_key_follows_the_kernel_sources(monkeypatch, tmp_path):
 def test_compiled_band_kernels_equal_the_jit(aot_on):
     """A real build (two small kernels, so that it is cheap): same factor and solve as the JIT,
     bit for bit; the dispatchers are not asked."""
-    assert aot.build(entries=("band.cholesky", "band.solve")) is None
+    assert aot_build.build(entries=("band.cholesky", "band.solve")) is None
     loaded = aot.load()
     assert sorted(loaded) == ["band.cholesky", "band.solve"]
     ab, rhs = _spd_band(40, 5, seed=1), np.random.default_rng(2).normal(size=40)
@@ -152,7 +152,7 @@ def test_a_run_with_the_compiled_kernels_equals_the_jit_run(tmp_path):
             "numba = 'numba' in sys.modules\n"
             "print(json.dumps({n: len(k.signatures) for n, k in aot.ENTRIES.items()}))\nprint(aot.available(), numba)\n")
     env = dict(os.environ, PYTHONPATH=str(ROOT), PCOPT_AOT_DIR=str(tmp_path / "aot"))
-    build = subprocess.run([sys.executable, "-c", "from pcopt.fem import aot; print(aot.build())"], env=env,
+    build = subprocess.run([sys.executable, "-c", "from pcopt.fem import aot_build; print(aot_build.build())"], env=env,
                            capture_output=True, text=True, timeout=1800)
     assert build.stdout.split() == ["None"], build.stderr
     runs = {}
@@ -170,7 +170,7 @@ def test_a_run_with_the_compiled_kernels_equals_the_jit_run(tmp_path):
 
 def test_the_probe_run_records_every_entry_kernel_a_simulation_calls():
     """What the build compiles: the kernels a run calls from Python, one signature each."""
-    signatures = aot._probe_signatures()
+    signatures = aot_build.probe_signatures()
     assert sorted(signatures) == sorted(aot.ENTRIES)
     assert all(len(s) == 1 for s in signatures.values())
 
@@ -198,7 +198,7 @@ def test_an_unwritable_cache_folder_is_a_one_line_reason_without_a_probe_run(mon
     monkeypatch.setenv(aot.SWITCH_ENV, "1")
     monkeypatch.setenv(aot.DIR_ENV, str(blocker / "aot"))  # its parent is a file
     aot.reset()
-    monkeypatch.setattr(aot, "small_run", lambda: pytest.fail("no probe run for a folder it cannot write"))
+    monkeypatch.setattr(aot_build, "small_run", lambda: pytest.fail("no probe run for a folder it cannot write"))
     try:
         assert not jit.compiled_ahead("simulate")
     finally:

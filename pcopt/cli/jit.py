@@ -47,8 +47,10 @@ def compiled_ahead(command: str) -> bool:
     if not aot.enabled():
         return False
     if not aot.available() and not aot.failed():
+        from ..fem import aot_build
+
         print(f"pcopt {command}: {BUILD_NOTE}", file=sys.stderr, flush=True)
-        reason = aot.build()
+        reason = aot_build.build()
         if reason is not None:
             print(f"pcopt {command}: could not compile ahead of time ({reason}); using numba's JIT "
                   f"(PCOPT_AOT=0 skips this)", file=sys.stderr, flush=True)
@@ -61,14 +63,15 @@ def warm_up(command: str) -> float:
     Otherwise a run of a 3-span line on a coarse mesh and time step through numba's JIT,
     announcing a cold cache first."""
     from ..errors import PcoptError
-    from ..fem import aot
 
     start = time.perf_counter()
     if compiled_ahead(command):
         return time.perf_counter() - start
+    from ..fem import aot_build
+
     announce_compilation(command)
     try:
-        aot.small_run()
+        aot_build.small_run()
     except PcoptError:  # the kernels ran (and are loaded) even if this crude run is rejected
         pass
     return time.perf_counter() - start

@@ -2,7 +2,7 @@
 
 The kernels the simulator calls from Python are marked :func:`entry`. Once per version of the
 sources (a key over every ``pcopt/fem/*.py`` file, the numba, numpy and Python versions and the
-processor), :func:`build` compiles them with ``numba.pycc`` into an extension module in a cache
+processor), :func:`pcopt.fem.aot_build.build` compiles them with ``numba.pycc`` into an extension module in a cache
 folder (``PCOPT_AOT_DIR``, default ``$XDG_CACHE_HOME/pcopt/aot`` or ``~/.cache/pcopt/aot``), in
 a subprocess, written atomically (the ``.json`` argument table last). A call of an entry kernel
 then runs the compiled module's function when its arguments have exactly the types it was
@@ -14,16 +14,13 @@ use (pcopt.cli.jit); nothing else does, so library use and study workers only lo
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import json
 import os
 import platform
-import shutil
-import subprocess
 import sys
-import sysconfig
-import tempfile
 from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 
@@ -34,8 +31,6 @@ from .lazy import real
 SWITCH_ENV = "PCOPT_AOT"  # "0": never load the compiled module (numba's JIT only)
 DIR_ENV = "PCOPT_AOT_DIR"
 FORMAT = 1  # of the cache files; bump when their layout changes
-KEEP = 8  # assumption: modules of other source versions kept in the cache folder (other checkouts, branches)
-BUILD_TIMEOUT_S = 900.0  # assumption: a build takes 20 s quiet, under 2 min on a loaded 2-core machine
 HERE = Path(__file__).resolve().parent
 
 ENTRIES: dict[str, "Kernel"] = {}  # "module.function" (within pcopt.fem) -> its kernel
@@ -243,166 +238,18 @@ def available() -> bool:
     return bool(_module())
 
 
-# ------------------------------------------------------------------ building
 def failed(directory: Path | None = None) -> bool:
     """True if a build for these sources failed before (its reason is in the ``.failed`` file)."""
     return paths(directory)[1].with_suffix(".failed").is_file()
 
 
-def build(directory: Path | None = None, *, entries: tuple[str, ...] | None = None,
-          timeout: float = BUILD_TIMEOUT_S) -> str | None:
-    """Compile the entry kernels (all, or the names ``entries``) into ``directory`` in a
-    subprocess; returns None on success, else a one-line reason (also written to the ``.failed``
-    file, so that later runs do not try again for these sources)."""
-    directory = cache_dir() if directory is None else Path(directory)
-    reason = _build(directory, entries, timeout)
-    if reason is None:
-        _prune(directory)
-    else:
-        try:
-            directory.mkdir(parents=True, exist_ok=True)
-            paths(directory)[1].with_suffix(".failed").write_text(reason + "\n")
-        except OSError:
-            pass
-    reset()
-    return reason
-
-
-def _prune(directory: Path) -> None:
-    """Remove all but the :data:`KEEP` newest modules (and their files) from the cache folder."""
-    tables = sorted(directory.glob("pcopt_kernels_*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
-    for table in tables[KEEP:]:
-        for path in directory.glob(table.stem + ".*"):
-            try:
-                path.unlink()
-            except OSError:
-                pass
-
-
-def missing_toolchain() -> str | None:
-    """Why this machine cannot build the module (no C compiler, no setuptools), or None."""
-    compiler = sysconfig.get_config_var("CC") or "cc"
-    if shutil.which(compiler.split()[0]) is None:
-        return f"no C compiler ({compiler.split()[0]!r} is not on PATH)"
-    if importlib.util.find_spec("setuptools") is None:
-        return "numba.pycc needs setuptools, which is not installed"
-    return None
-
-
-def unwritable(directory: Path) -> str | None:
-    """Why the module cannot be written into ``directory`` (created if missing), or None."""
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        return f"cannot create the cache folder {directory} ({exc.strerror or exc}; set {DIR_ENV} to a writable folder)"
-    if not os.access(directory, os.W_OK | os.X_OK):
-        return f"the cache folder {directory} is not writable (set {DIR_ENV} to a writable folder)"
-    return None
-
-
-def _build(directory: Path, entries: tuple[str, ...] | None, timeout: float) -> str | None:
-    missing = unwritable(directory) or missing_toolchain()
-    if missing is not None:
-        return missing
-    root = HERE.parent.parent  # the folder pcopt is imported from, for the subprocess
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), *filter(None, [os.environ.get("PYTHONPATH")])]))
-    command = [sys.executable, "-m", "pcopt.fem.aot", str(directory), *(entries or ())]
-    try:
-        run = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return f"{type(exc).__name__}: {exc}"
-    if run.returncode != 0:
-        lines = [line for line in (run.stderr or run.stdout).splitlines() if line.strip()]
-        last = lines[-1] if lines else f"exit code {run.returncode}"
-        return last if len(last) <= 300 else last[:297] + "..."
-    return None
-
-
-def small_run() -> None:
-    """A run of a 3-span EN 50318 line on a coarse mesh and time step: it calls every entry kernel
-    (the CLI's warm-up of numba's JIT, the build's probe run)."""
-    import dataclasses
-
-    from ..model import Scenario, builtin_catenary, builtin_pantograph
-    from ..simulator import simulate
-
-    line = dataclasses.replace(builtin_catenary("en50318-2002"), n_spans=3)
-    coarse = Scenario.at_kmh(200.0, dt=0.01, element_length=5.0, messenger_element_length=10.0, analysis_spans=(2, 2))
-    simulate(line, builtin_pantograph("en50318-2002"), coarse)
-
-
-def _probe_signatures() -> dict[str, list]:
-    """The distinct argument types of every entry kernel's calls in :func:`small_run` (through
-    numba's JIT, which loads or compiles its cache), by entry name."""
+@contextlib.contextmanager
+def recording():
+    """Within the block, every call of an entry kernel from Python records the numba types of its
+    arguments (a dict yielded: entry name -> list of type tuples), for the build's probe run."""
     global _RECORDING
     _RECORDING = {}
     try:
-        small_run()
-        return {name: list(dict.fromkeys(sigs)) for name, sigs in _RECORDING.items()}
+        yield _RECORDING
     finally:
         _RECORDING = None
-
-
-def _wrapper(kernel: Kernel, n_args: int):
-    """A Python function of ``n_args`` arguments calling the kernel's dispatcher (trailing
-    optional arguments left at their defaults), for pycc to export."""
-    names = ", ".join(f"a{i}" for i in range(n_args))
-    namespace = {"kernel": kernel.dispatcher}
-    exec(f"def call({names}):\n    return kernel({names})\n", namespace)  # noqa: S102 - fixed source
-    return namespace["call"]
-
-
-def _compile_into(directory: Path, wanted: tuple[str, ...]) -> None:
-    """The body of the build subprocess (``python -m pcopt.fem.aot DIR [ENTRY ...]``)."""
-    import warnings
-
-    from .. import simulator  # noqa: F401 - defines every entry kernel
-    from ..fem import initial, response, static  # noqa: F401
-
-    warnings.simplefilter("ignore")  # numba.pycc's pending-deprecation warning
-    from numba import types
-    from numba.core import codegen, typing
-    from numba.pycc import CC
-
-    # pycc compiles for a CPU model's full instruction set; compile for this processor's actual
-    # features as the JIT does (a virtual machine may hide some of its model's instructions)
-    codegen.AOTCPUCodegen._customize_tm_features = lambda self: self._get_host_cpu_features()
-    k = key()
-    so, table = paths(directory, k)
-    os.environ[SWITCH_ENV] = "0"  # the probe run goes through numba's dispatchers (their overloads give the return types)
-    reset()
-    signatures = _probe_signatures()
-    directory.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=".build-", dir=directory))
-    try:
-        cc = CC(module_name(k))
-        cc.output_dir = str(work)
-        cc.target_cpu = "host"
-        entries: dict[str, list] = {}
-        for name in wanted or sorted(signatures):
-            for i, signature in enumerate(signatures[name]):
-                argtypes = [t for t in signature if not isinstance(t, types.Omitted)]
-                try:
-                    specs = [spec_of(t) for t in argtypes]
-                except TypeError:  # left to the JIT
-                    continue
-                restype = next(cres.signature.return_type for sig, cres in ENTRIES[name].dispatcher.overloads.items()
-                               if tuple(t for t in sig if not isinstance(t, types.Omitted)) == tuple(argtypes))
-                symbol = f"{name.replace('.', '__')}__{i}"
-                cc.export(symbol, typing.signature(restype, *argtypes))(_wrapper(ENTRIES[name], len(argtypes)))
-                entries.setdefault(name, []).append({"symbol": symbol, "args": specs})
-        if not entries:
-            raise RuntimeError("the probe run called no entry kernel")
-        cc.compile()
-        os.replace(next(work.glob(module_name(k) + "*")), so)
-        partial = work / "table.json"
-        partial.write_text(json.dumps({"format": FORMAT, "key": k, "module": module_name(k), "entries": entries}))
-        os.replace(partial, table)  # last: the module is complete
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-
-
-if __name__ == "__main__":  # run as __main__: use the module the kernels registered with
-    from pcopt.fem import aot
-
-    aot._compile_into(Path(sys.argv[1]), tuple(sys.argv[2:]))
