@@ -10,17 +10,13 @@ the zero-phase filter and the uplift of the last support are settled.
 """
 from __future__ import annotations
 
-import hashlib
 import math
-import os
-import threading
 import time
-from collections import OrderedDict
-from pathlib import Path
 
 import numpy as np
 
 from . import metrics
+from .catenary_cache import CATENARY_CACHE, mesh_key
 from .errors import InputError, SimulationError
 from .fem import band
 from .fem.assemble import constrain
@@ -38,7 +34,7 @@ NEWMARK_BETA, NEWMARK_GAMMA = 0.25, 0.5  # average acceleration (unconditionally
 
 def _static(catenary: Catenary, scenario: Scenario):
     """(mesh, static state) of ``catenary`` meshed as ``scenario`` says (reused: :data:`CATENARY_CACHE`)."""
-    return CATENARY_CACHE.get(("static", _mesh_key(catenary, scenario)), lambda: _solve_static(catenary, scenario))
+    return CATENARY_CACHE.get(("static", mesh_key(catenary, scenario)), lambda: _solve_static(catenary, scenario))
 
 
 def _solve_static(catenary: Catenary, scenario: Scenario):
@@ -50,77 +46,11 @@ def _solve_static(catenary: Catenary, scenario: Scenario):
     return mesh, equilibrium(catenary, mesh, dropper_lengths(catenary, mesh))
 
 
-# ---------------------------------------------------------------- catenary reuse (issue 14 §6)
-class CatenaryCache:
-    """In-process LRU of what a run computes from the catenary and the scenario's mesh (and time
-    step) alone: the static shape, the factorised Keff with the dropper responses, the quasi-static
-    contact. Designs that differ only in the pantograph or its uplift share them, and a target-mode
-    prediction and its run solve the static shape once. Keys are the content of the catenary (its
-    repr, exact for every float, and an irregularity profile's bytes) and of the mesh settings;
-    entries are never modified once made, and results get copies of the arrays they expose, so a
-    run gives bit-for-bit the same results with and without the cache. At most ``size`` entries
-    (0: off). One per process: loky and dask workers each keep their own."""
-
-    def __init__(self, size: int):
-        self.size = size
-        self.hits = self.misses = 0
-        self._entries: OrderedDict = OrderedDict()
-        self._lock = threading.Lock()  # dask workers may run tasks in threads
-
-    def get(self, key, make):
-        """The entry under ``key``, made by ``make()`` (and kept) when missing."""
-        if self.size <= 0:
-            return make()
-        with self._lock:
-            value = self._entries.get(key)
-            if value is not None:
-                self.hits += 1
-                self._entries.move_to_end(key)
-                return value
-            self.misses += 1
-        value = make()  # outside the lock: two threads may both make it, with the same result
-        with self._lock:
-            self._entries[key] = value
-            while len(self._entries) > max(self.size, 0):
-                self._entries.popitem(last=False)
-        return value
-
-    def clear(self) -> None:
-        with self._lock:
-            self._entries.clear()
-            self.hits = self.misses = 0
-
-    def __len__(self) -> int:
-        return len(self._entries)
-
-
-def _cache_size() -> int:
-    text = os.environ.get("PCOPT_CATENARY_CACHE", "").strip()
-    if not text:
-        return CATENARY_CACHE_SIZE
-    if not text.isdigit():
-        raise InputError(field="PCOPT_CATENARY_CACHE", reason=f"must be a whole number of entries >= 0 (got {text!r})",
-                         source="environment")
-    return int(text)
-
-
-CATENARY_CACHE_SIZE = 12  # assumption: entries kept (3 per catenary: static, stepping, quasi-static; a few MB each)
-CATENARY_CACHE = CatenaryCache(_cache_size())  # PCOPT_CATENARY_CACHE=0 in the environment turns it off
-
-
-def _mesh_key(catenary: Catenary, scenario: Scenario) -> str:
-    """sha256 of the catenary's content and the scenario's mesh settings."""
-    digest = hashlib.sha256(repr((catenary, scenario.element_length, scenario.messenger_element_length)).encode())
-    irregularity = catenary.irregularity
-    if irregularity is not None and irregularity.profile_csv:
-        digest.update(Path(irregularity.profile_csv).read_bytes())
-    return digest.hexdigest()
-
-
+# ---------------------------------------------------------------- catenary reuse (issue 14 §6; pcopt.catenary_cache)
 def _stepping(catenary: Catenary, scenario: Scenario, mesh, state: StaticState, a0: float, a1: float):
     """(FactorisedCatenary, Droppers): the pantograph-independent part of a run at ``scenario.dt``
     (the contact wires' node arrays read from the mesh at every run, the rest reused)."""
-    cat, drop = CATENARY_CACHE.get(("stepping", _mesh_key(catenary, scenario), scenario.dt),
+    cat, drop = CATENARY_CACHE.get(("stepping", mesh_key(catenary, scenario), scenario.dt),
                                    lambda: _make_stepping(catenary, mesh, state, a0, a1))
     wires = mesh.contact_wires
     return cat._replace(x_contact=np.concatenate([x for x, _ in wires]),
@@ -219,7 +149,7 @@ def quasi_static_contact(catenary: Catenary, scenario: Scenario) -> QuasiStaticC
                                   reference_height=float(state.q[mesh.dof_contact[mesh.support_contact_node[0]]]),
                                   wave_speed=catenary.wave_speed())
 
-    return CATENARY_CACHE.get(("contact", _mesh_key(catenary, scenario), section), make)
+    return CATENARY_CACHE.get(("contact", mesh_key(catenary, scenario), section), make)
 
 
 def simulate(catenary: Catenary, pantograph: Pantograph, scenario: Scenario) -> SimulationResult:

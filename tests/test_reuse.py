@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pcopt import simulator
+from pcopt import catenary_cache, simulator
 from pcopt.errors import InputError
 from pcopt.model import Scenario, builtin_catenary, builtin_pantograph
 from pcopt.simulator import CATENARY_CACHE, quasi_static_contact, simulate, static_shape
@@ -96,9 +96,9 @@ def test_any_catenary_or_mesh_change_is_a_new_entry_and_the_cache_is_bounded():
 def test_a_bad_cache_size_in_the_environment_is_one_clear_line(monkeypatch):
     monkeypatch.setenv("PCOPT_CATENARY_CACHE", "many")
     with pytest.raises(InputError, match="PCOPT_CATENARY_CACHE"):
-        simulator._cache_size()
+        catenary_cache.size_from_environment()
     monkeypatch.setenv("PCOPT_CATENARY_CACHE", "0")
-    assert simulator._cache_size() == 0
+    assert catenary_cache.size_from_environment() == 0
 
 
 def test_an_overlap_lines_section_wires_are_copies_too():
