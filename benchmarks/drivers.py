@@ -288,8 +288,9 @@ def save(path: Path, tables: dict, curves: dict) -> None:
     path.write_text(json.dumps(data, indent=1))
 
 
-def merge(paths: list[Path], figure_path: Path) -> int:
-    """Print the rows of several saved runs under one header per table and draw one figure."""
+def merge(paths: list[Path], figure_path: Path | None) -> int:
+    """Print the rows of several saved runs under one header per table and draw one figure (by
+    default drivers_real.png if every run was of the real problem only, else drivers.png)."""
     tables, curves = {}, {}
     for path in paths:
         data = json.loads(path.read_text())
@@ -300,6 +301,9 @@ def merge(paths: list[Path], figure_path: Path) -> int:
             curves[(p, d)] = (np.array(k), np.array([math.nan if v is None else v for v in c]))
     for part, table in tables.items():
         print(f"\n({part})\n" + "\n".join(table))
+    if figure_path is None:
+        real_only = all(problem == "catenary_pantograph22" for problem, _ in curves)
+        figure_path = REPO / "docs" / "figures" / ("drivers_real.png" if real_only else "drivers.png")
     figure(curves, figure_path)
     print(f"\nfigure: {figure_path}")
     return 0
@@ -315,13 +319,14 @@ def main(argv=None) -> int:
     parser.add_argument("--real-evaluations", type=int, default=300)
     parser.add_argument("--real-seeds", type=int, nargs="+", help="seeds of the real problem (default: --seeds)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel simulations for the real problem")
-    parser.add_argument("--figure", type=Path, help="default: docs/figures/drivers.png (drivers_real.png with --real-only)")
+    parser.add_argument("--figure", type=Path, help="default: docs/figures/drivers.png (drivers_real.png with --real-only, "
+                        "or with --merge of real-only runs)")
     parser.add_argument("--save", type=Path, metavar="FILE.json", help="also write the tables and curves to FILE.json")
     parser.add_argument("--merge", type=Path, nargs="+", metavar="FILE.json",
                         help="run nothing: print the tables saved by earlier runs (--save) and draw their curves on one figure")
     args = parser.parse_args(argv)
     if args.merge:
-        return merge(args.merge, args.figure or REPO / "docs" / "figures" / "drivers_real.png")
+        return merge(args.merge, args.figure)
     args.real_seeds = args.real_seeds or args.seeds
     args.figure = args.figure or REPO / "docs" / "figures" / ("drivers_real.png" if args.real_only else "drivers.png")
     started = time.perf_counter()
