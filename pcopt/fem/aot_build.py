@@ -77,12 +77,18 @@ def _build(directory: Path, entries: tuple[str, ...] | None, timeout: float) -> 
     if missing is not None:
         return missing
     root = aot.HERE.parent.parent  # the folder pcopt is imported from, for the subprocess
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    # a numba cache of its own: numba's on-disk cache does not notice an edit to a kernel's callee in
+    # another file, so a cached caller could bring old code into a module built under the new key
+    numba_cache = tempfile.mkdtemp(prefix=".numba-", dir=directory)
+    env = dict(os.environ, NUMBA_CACHE_DIR=numba_cache,
+               PYTHONPATH=os.pathsep.join([str(root), *filter(None, [os.environ.get("PYTHONPATH")])]))
     command = [sys.executable, "-m", "pcopt.fem.aot_build", str(directory), *(entries or ())]
     try:
         run = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout)
     except (OSError, subprocess.TimeoutExpired) as exc:
         return f"{type(exc).__name__}: {exc}"
+    finally:
+        shutil.rmtree(numba_cache, ignore_errors=True)
     if run.returncode != 0:
         lines = [line for line in (run.stderr or run.stdout).splitlines() if line.strip()]
         last = lines[-1] if lines else f"exit code {run.returncode}"

@@ -45,6 +45,41 @@ def _seen_by_dropper(z, lo, dc, dm):
 
 
 @njit(cache=True)
+def dense_solve(A, b):
+    """A^-1 b for a small dense square A by Gaussian elimination with partial pivoting (LAPACK
+    dgesv's algorithm; in the kernel so that the compiled module calls no LAPACK, whose first call
+    imports scipy.linalg, 0.1-0.2 s of a fresh process). Overwrites A and b and returns b; an
+    exactly singular A gives NaNs (the integration then stops as diverged)."""
+    m = b.size
+    for k in range(m):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, m):
+            if abs(A[i, k]) > big:
+                p, big = i, abs(A[i, k])
+        if big == 0.0:
+            b[:] = np.nan
+            return b
+        if p != k:
+            for j in range(m):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            b[k], b[p] = b[p], b[k]
+        inverse = 1.0 / A[k, k]
+        for i in range(k + 1, m):
+            factor = A[i, k] * inverse
+            if factor != 0.0:
+                for j in range(k + 1, m):
+                    A[i, j] -= factor * A[k, j]
+                b[i] -= factor * b[k]
+    for k in range(m - 1, -1, -1):
+        total = b[k]
+        for j in range(k + 1, m):
+            total -= A[k, j] * b[j]
+        b[k] = total / A[k, k]
+    return b
+
+
+@njit(cache=True)
 def solve_active_set(pred, pans, drop, state, corr):
     """Fill ``corr`` (contact forces, dropper corrections; for non-linear pantographs also stop
     forces and damper corrections) and update the sets of ``state`` (contact, slack, stops,
@@ -110,7 +145,7 @@ def solve_active_set(pred, pans, drop, state, corr):
         if m == 1:
             sol = b / A[0, 0]
         elif m > 1:
-            sol = np.linalg.solve(A, b)
+            sol = dense_solve(A, b)
         else:
             sol = b
         lam[:] = 0.0
