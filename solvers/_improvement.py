@@ -68,6 +68,21 @@ def epsilon_distance(front: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.maximum(np.min(np.max(points[:, None, :] - front[None, :, :], axis=2), axis=1), 0.0)
 
 
+def score(F_feasible: np.ndarray, lcb: np.ndarray, log_pof: np.ndarray, scale: str = "front") -> np.ndarray:
+    """Each candidate's own promise, as :func:`choose` ranks its first pick: the improvement of
+    its optimistic prediction over the feasible front times its probability of feasibility;
+    candidates without improvement get minus their epsilon distance to the front (scaled units),
+    minus a further 1,000 when predicted infeasible, so they rank after every improving one.
+    With no feasible design yet: the log probability of feasibility."""
+    if len(F_feasible) == 0:
+        return np.asarray(log_pof, dtype=float)
+    front = F_feasible[non_dominated(F_feasible)]
+    ideal, spread, ref = normalisation(front, front if scale == "front" else F_feasible)
+    front, lcb = (front - ideal) / spread, (lcb - ideal) / spread
+    gain = np.exp(log_pof) * hypervolume_improvement(front, lcb, ref)
+    return np.where(gain > 0, gain, -(epsilon_distance(front, lcb) + 1000.0 * (np.exp(log_pof) < 0.5)))
+
+
 def choose(F_feasible: np.ndarray, lcb: np.ndarray, mean: np.ndarray, log_pof: np.ndarray, n: int,
            scale: str = "front") -> list[int]:
     """Indices of ``n`` candidates. ``F_feasible``: objectives of the feasible designs told

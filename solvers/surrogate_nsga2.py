@@ -93,6 +93,11 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                doc="standard deviation of those perturbations, unit-cube lengths"),
         Option(name="local_rate", type=float, default=1.0, low=0.0, high=1.0,
                doc="probability that a perturbation moves each variable (at least one moves)"),
+        Option(name="refine_rounds", type=int, default=0, low=0, high=20,
+               doc="improvement screening: rounds of candidates perturbed (at half the previous scale) "
+                   "from the n_offsprings most promising ones before the picks (0: none)"),
+        Option(name="refine_share", type=float, default=0.5, low=0.0, high=10.0,
+               doc="candidates made per refinement round, as a share of the pool (candidates x n_offsprings)"),
     )
 
     def _setup(self) -> None:
@@ -139,17 +144,65 @@ class SurrogateNSGA2Driver(NSGA2Driver):
             return offspring[:self.n_offsprings]
         surrogates = self._surrogates()
         if self.settings["screening"] == "improvement":
-            with threadpool_limits(1):
-                mean, std, log_pof = surrogates.predict(self.cube.to_u(offspring.get("X")))
             F_feasible = self.data["F"][np.all(self.data["G"] <= 0.0, axis=1)]
-            return offspring[_improvement.choose(F_feasible, mean - self.settings["kappa"] * std, mean, log_pof,
-                                                 self.n_offsprings, self.settings["objective_scale"])]
+            with threadpool_limits(1):
+                X, mean, std, log_pof = self._refined(offspring.get("X"), surrogates, F_feasible, keys)
+            kappa = self.settings["kappa"]
+            chosen = _improvement.choose(F_feasible, mean - kappa * std, mean, log_pof,
+                                         self.n_offsprings, self.settings["objective_scale"])
+            if len(X) > len(offspring):
+                offspring = Population.merge(offspring, Population.new(X=X[len(offspring):]))
+            return offspring[chosen]
         with threadpool_limits(1):
             F_cand, v_cand = surrogates.optimistic(self.cube.to_u(offspring.get("X")), self.settings["kappa"])
         pop = self.algorithm.pop
         F_pop, G_pop = pop.get("F"), pop.get("G") if self.problem.constraints else np.zeros((len(pop), 0))
         v_pop = surrogates.violation(G_pop) if self.problem.constraints else np.zeros(len(pop))
         return offspring[choose(F_pop, v_pop, F_cand, v_cand, self.n_offsprings)]
+
+    def _refined(self, X: np.ndarray, surrogates: Surrogates, F_feasible: np.ndarray, keys: set):
+        """The candidates ``X`` and, after ``refine_rounds`` rounds, candidates near the most
+        promising ones: each round perturbs the ``n_offsprings`` best by
+        :func:`._improvement.score` (Gaussian, half the previous round's scale, starting at
+        half ``local_scale``; each variable moved with probability ``local_rate``), making
+        ``refine_share`` of the pool size, snapped and new. Returns the designs and their
+        predictions (mean, std, log probability of feasibility). ``keys``: the snapped designs
+        already among the candidates (extended)."""
+        s = self.settings
+        u = self.cube.to_u(X)
+        mean, std, log_pof = surrogates.predict(u)
+        rounds, count = s["refine_rounds"], int(round(s["refine_share"] * self._pool_size()))
+        if not rounds or not count:
+            return X, mean, std, log_pof
+        rng = np.random.default_rng([self.seed, self.generations_told, 1])
+        scale = s["local_scale"]
+        for _ in range(rounds):
+            scale /= 2.0
+            promise = _improvement.score(F_feasible, mean - s["kappa"] * std, log_pof, s["objective_scale"])
+            best = np.argsort(-promise, kind="stable")[:self.n_offsprings]
+            moved = self._perturbed(u[best], rng, count, scale)
+            new = []
+            for i, x in enumerate(moved):
+                if tuple(x) not in self.seen and tuple(x) not in keys:
+                    new.append(i)
+                    keys.add(tuple(x))
+            if not new:
+                continue
+            u_new = self.cube.to_u(moved[new])
+            m_new, s_new, l_new = surrogates.predict(u_new)
+            X, u = np.vstack([X, moved[new]]), np.vstack([u, u_new])
+            mean, std, log_pof = np.vstack([mean, m_new]), np.vstack([std, s_new]), np.concatenate([log_pof, l_new])
+        return X, mean, std, log_pof
+
+    def _perturbed(self, parents: np.ndarray, rng: np.random.Generator, count: int, scale: float) -> np.ndarray:
+        """``count`` snapped designs: Gaussian steps (``scale``, unit cube) from parents drawn
+        at random, each variable moved with probability ``local_rate`` (at least one)."""
+        base = parents[rng.integers(len(parents), size=count)]
+        step = rng.normal(0.0, scale, size=base.shape)
+        mask = rng.uniform(size=base.shape) < self.settings["local_rate"]
+        mask[np.arange(count), rng.integers(base.shape[1], size=count)] = True
+        moved = self.cube.to_x(np.clip(base + step * mask, 0.0, 1.0))
+        return np.array([self.problem.snap(x) for x in moved], dtype=float).reshape(count, self.problem.n_var)
 
     def _local_candidates(self) -> np.ndarray:
         """Snapped Gaussian perturbations (``local_scale`` in the unit cube) of the feasible
@@ -162,13 +215,7 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         else:
             parents = self.cube.to_u(self.algorithm.pop.get("X")[:max(1, len(self.algorithm.pop) // 4)])
         rng = np.random.default_rng([self.seed, self.generations_told])
-        count = self._local_count()
-        base = parents[rng.integers(len(parents), size=count)]
-        step = rng.normal(0.0, self.settings["local_scale"], size=base.shape)
-        mask = rng.uniform(size=base.shape) < self.settings["local_rate"]
-        mask[np.arange(count), rng.integers(base.shape[1], size=count)] = True
-        moved = self.cube.to_x(np.clip(base + step * mask, 0.0, 1.0))
-        return np.array([self.problem.snap(x) for x in moved], dtype=float).reshape(count, self.problem.n_var)
+        return self._perturbed(parents, rng, self._local_count(), self.settings["local_scale"])
 
     def _surrogates(self) -> Surrogates:
         """The GPs of the data told: hyperparameters refitted once the data grew enough."""

@@ -173,6 +173,52 @@ def test_improvement_choice_weighs_feasibility_and_spreads_along_the_front():
     assert _improvement.choose(np.empty((0, 2)), lcb, lcb, log_ndtr([0.0, 1.0, -1.0, 2.0, 0.5]), 3) == [3, 1, 4]
 
 
+def test_score_ranks_candidates_as_the_first_pick_does():
+    rng = np.random.default_rng(5)
+    F_feasible = rng.uniform(size=(15, 2))
+    for trial in range(20):
+        lcb = rng.uniform(-0.1, 1.0, size=(30, 2))
+        log_pof = log_ndtr(rng.normal(0.0, 2.0, size=30))
+        score = _improvement.score(F_feasible, lcb, log_pof, "data")
+        assert int(np.argmax(score)) == _improvement.choose(F_feasible, lcb, lcb, log_pof, 1, "data")[0]
+    dominated = np.array([[2.0, 2.0], [3.0, 3.0], [0.0, 0.0]])  # the first two improve nothing
+    score = _improvement.score(F_feasible, dominated, np.log([0.9, 0.9, 0.01]), "data")
+    assert score[2] > 0 > score[0] > score[1]  # an improving one first, then by distance to the front
+    assert np.array_equal(_improvement.score(np.empty((0, 2)), dominated, np.log([0.2, 0.9, 0.5])),
+                          np.log([0.2, 0.9, 0.5]))
+
+
+def test_refinement_adds_new_candidates_near_the_most_promising_ones():
+    problem = make_problem("zdt1", {"n_var": 8})
+    settings = {"pop_size": 10, "n_offsprings": 4, "candidates": 5, "n_gen": 3, "seed": 2,
+                "refine_rounds": 2, "refine_share": 0.5, "local_scale": 0.1, "local_rate": 0.5}
+    driver = make_driver("surrogate_nsga2", problem, settings)
+    evaluator = Evaluator(problem, MemoryStore())
+    designs = driver.ask()
+    driver.tell(designs, evaluator.evaluate_batch(designs))
+    pool = driver._local_candidates()
+    surrogates = driver._surrogates()
+    F_feasible = driver.data["F"]
+    X, mean, std, log_pof = driver._refined(pool, surrogates, F_feasible, {tuple(x) for x in pool})
+    extra = X[len(pool):]
+    assert np.array_equal(X[:len(pool)], pool) and 0 < len(extra) <= 2 * 10  # two rounds of 0.5 x 20
+    assert len(mean) == len(std) == len(log_pof) == len(X)
+    assert all(problem.snap(x) == tuple(x) for x in extra) and len({tuple(x) for x in X}) == len(X)
+    assert not {tuple(x) for x in extra} & driver.seen
+    expected_mean, expected_std, _ = surrogates.predict(driver.cube.to_u(X))
+    assert np.allclose(mean, expected_mean) and np.allclose(std, expected_std)
+    # parents: the 4 most promising of the pool, then of the pool and the first round's designs;
+    # each extra design lies within a few of its round's steps (0.05, 0.025) of one of them
+    promise = _improvement.score(F_feasible, mean[:len(pool)] - 0.5 * std[:len(pool)], log_pof[:len(pool)], "data")
+    parents = driver.cube.to_u(np.vstack([pool[np.argsort(-promise, kind="stable")[:4]], extra]))
+    u_extra = driver.cube.to_u(extra)
+    nearest = np.min(np.abs(u_extra[:, None, :] - parents[None, :, :]).max(axis=2)
+                     + np.eye(len(extra), len(parents), 4) * 9.0, axis=1)
+    assert np.all(nearest < 0.25)
+    again = driver._refined(pool, surrogates, F_feasible, {tuple(x) for x in pool})[0]
+    assert np.array_equal(X, again)  # the seed and the generation fix them
+
+
 def test_hyperparameters_are_refitted_as_the_data_grows():
     """refit_growth 0.5, 6 designs then 3 per generation: fits at 6, 9 (>= 1.5 x 6), 15 (>= 13.5)
     and 24 (>= 22.5) designs; in between the GPs keep their hyperparameters."""
