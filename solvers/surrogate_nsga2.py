@@ -54,7 +54,7 @@ from pcopt.problem import Status
 from . import _improvement
 from ._common import UnitCube
 from ._screening import Surrogates, choose
-from .nsga2 import NSGA2Driver
+from .nsga2 import NSGA2Driver, ReferenceSampling
 
 SCREENINGS = ("improvement", "rank")
 SCALES = ("front", "data")
@@ -65,6 +65,28 @@ _OWN_DEFAULTS = {  # the NSGA-II options whose default or meaning differ here
     "n_offsprings": Option(name="n_offsprings", type=int, default=0, low=0, high=100_000,
                            doc="offspring simulated per generation; 0: pop_size / 2"),
 }
+
+
+class ReferenceNeighbourhood(ReferenceSampling):
+    """The first generation with ``reference_share``: the reference design, ``count``
+    Gaussian perturbations of it (``scale`` in the unit cube, each variable moved with
+    probability ``rate``, at least one; drawn from a generator of ``seed``), the rest uniform
+    random (pymoo's draws, as without the share)."""
+
+    def __init__(self, reference, *, lower, upper, count: int, scale: float, rate: float, seed: int):
+        super().__init__(reference)
+        self.lower, self.span = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float) - np.asarray(lower, dtype=float)
+        self.count, self.scale, self.rate, self.seed = count, scale, rate, seed
+
+    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
+        X = super()._do(problem, n_samples, *args, random_state=random_state, **kwargs)
+        count = min(self.count, n_samples - 1)
+        rng = np.random.default_rng([self.seed, 0, 2])
+        u = np.repeat(((self.reference - self.lower) / self.span)[None, :], count, axis=0)
+        mask = rng.uniform(size=u.shape) < self.rate
+        mask[np.arange(count), rng.integers(u.shape[1], size=count)] = True
+        X[1:1 + count] = self.lower + np.clip(u + rng.normal(0.0, self.scale, size=u.shape) * mask, 0.0, 1.0) * self.span
+        return X
 
 
 class SurrogateNSGA2Driver(NSGA2Driver):
@@ -93,6 +115,11 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                doc="standard deviation of those perturbations, unit-cube lengths"),
         Option(name="local_rate", type=float, default=1.0, low=0.0, high=1.0,
                doc="probability that a perturbation moves each variable (at least one moves)"),
+        Option(name="reference_share", type=float, default=0.0, low=0.0, high=0.95,
+               doc="share of the first generation made by perturbing the reference design "
+                   "(with include_reference and a problem that has one)"),
+        Option(name="reference_scale", type=float, default=0.2, low=1e-4, high=1.0,
+               doc="standard deviation of those perturbations, unit-cube lengths (variables moved with local_rate)"),
         Option(name="refine_rounds", type=int, default=0, low=0, high=20,
                doc="improvement screening: rounds of candidates perturbed (at half the previous scale) "
                    "from the n_offsprings most promising ones before the picks (0: none)"),
@@ -106,6 +133,12 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                              reason='"separate" needs screening = "improvement" (rank screening ranks the aggregate)')
         super()._setup()
         problem = self.problem
+        count = int(round(self.settings["reference_share"] * self.settings["pop_size"]))
+        if count and isinstance(self.algorithm.initialization.sampling, ReferenceSampling):  # include_reference
+            reference = self.algorithm.initialization.sampling.reference
+            self.algorithm.initialization.sampling = ReferenceNeighbourhood(
+                reference, lower=problem.lower, upper=problem.upper, count=count,
+                scale=self.settings["reference_scale"], rate=self.settings["local_rate"], seed=self.seed)
         self.cube = UnitCube(problem)
         n_obj, n_con = len(problem.objectives), len(problem.constraints)
         self.data = {"u": np.empty((0, problem.n_var)), "F": np.empty((0, n_obj)), "G": np.empty((0, n_con))}

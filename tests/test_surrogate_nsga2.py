@@ -219,6 +219,27 @@ def test_refinement_adds_new_candidates_near_the_most_promising_ones():
     assert np.array_equal(X, again)  # the seed and the generation fix them
 
 
+def test_first_generation_perturbs_the_reference_design_with_reference_share(monkeypatch):
+    problem = make_problem("zdt1", {"n_var": 8})
+    without = make_driver("surrogate_nsga2", problem, {"pop_size": 10, "n_offsprings": 4, "n_gen": 2, "seed": 1,
+                                                       "include_reference": True, "reference_share": 0.4}).ask()
+    assert np.array_equal(without, make_driver("surrogate_nsga2", problem, {"pop_size": 10, "n_offsprings": 4,
+                                                                            "n_gen": 2, "seed": 1}).ask())
+    monkeypatch.setattr(problem, "reference_design", lambda: tuple(0.3 + 0.05 * np.arange(8)))
+    base = {"pop_size": 10, "n_offsprings": 4, "n_gen": 2, "seed": 1, "include_reference": True}
+    plain = make_driver("surrogate_nsga2", problem, base).ask()
+    settings = base | {"reference_share": 0.4, "reference_scale": 0.05, "local_rate": 0.5}
+    first = make_driver("surrogate_nsga2", problem, settings).ask()
+    reference = np.array(problem.snap(problem.reference_design()))
+    assert np.array_equal(first[0], reference) and np.array_equal(plain[0], reference)
+    assert np.array_equal(first[5:], plain[5:])  # the uniform ones are pymoo's draws, as without the share
+    step = (first[1:5] - reference) / (problem.upper - problem.lower)
+    assert np.all(np.abs(step).max(axis=1) < 0.3) and np.all(np.sum(step != 0, axis=1) >= 1)
+    assert np.all(np.abs((plain[1:] - reference) / (problem.upper - problem.lower)).max(axis=1) > 0.3)
+    assert all(problem.snap(x) == tuple(x) for x in first)
+    assert np.array_equal(first, make_driver("surrogate_nsga2", problem, settings).ask())
+
+
 def test_hyperparameters_are_refitted_as_the_data_grows():
     """refit_growth 0.5, 6 designs then 3 per generation: fits at 6, 9 (>= 1.5 x 6), 15 (>= 13.5)
     and 24 (>= 22.5) designs; in between the GPs keep their hyperparameters."""
