@@ -47,7 +47,6 @@ from threadpoolctl import threadpool_limits
 from pymoo.core.population import Population
 
 from pcopt.driver import Option
-from pcopt.errors import InputError
 from pcopt.pareto import non_dominated
 from pcopt.problem import Status
 
@@ -106,21 +105,21 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                    "feasibility; rank: NSGA-II's survival rank of the optimistic prediction"),
         Option(name="objective_scale", type=str, choices=SCALES, default="data",
                doc="improvement screening: objectives scaled by the range of the feasible front or of all feasible data"),
-        Option(name="constraint_model", type=str, choices=CONSTRAINT_MODELS, default="aggregate",
-               doc="aggregate: one GP of max_j g_j / s_j; separate: one GP per constraint ever violated "
-                   "(improvement screening only)"),
-        Option(name="local_share", type=float, default=0.5, low=0.0, high=0.95,
+        Option(name="constraint_model", type=str, choices=CONSTRAINT_MODELS, default="separate",
+               doc="improvement screening: separate: one GP per constraint ever violated; aggregate: one GP of "
+                   "max_j g_j / s_j (rank screening always ranks the aggregate)"),
+        Option(name="local_share", type=float, default=0.8, low=0.0, high=0.95,
                doc="share of the candidates made by perturbing the feasible front's designs"),
         Option(name="local_scale", type=float, default=0.1, low=1e-4, high=1.0,
                doc="standard deviation of those perturbations, unit-cube lengths"),
-        Option(name="local_rate", type=float, default=1.0, low=0.0, high=1.0,
+        Option(name="local_rate", type=float, default=0.2, low=0.0, high=1.0,
                doc="probability that a perturbation moves each variable (at least one moves)"),
-        Option(name="reference_share", type=float, default=0.0, low=0.0, high=0.95,
+        Option(name="reference_share", type=float, default=0.5, low=0.0, high=0.95,
                doc="share of the first generation made by perturbing the reference design "
                    "(with include_reference and a problem that has one)"),
         Option(name="reference_scale", type=float, default=0.2, low=1e-4, high=1.0,
                doc="standard deviation of those perturbations, unit-cube lengths (variables moved with local_rate)"),
-        Option(name="refine_rounds", type=int, default=0, low=0, high=20,
+        Option(name="refine_rounds", type=int, default=2, low=0, high=20,
                doc="improvement screening: rounds of candidates perturbed (at half the previous scale) "
                    "from the n_offsprings most promising ones before the picks (0: none)"),
         Option(name="refine_share", type=float, default=0.5, low=0.0, high=10.0,
@@ -128,9 +127,6 @@ class SurrogateNSGA2Driver(NSGA2Driver):
     )
 
     def _setup(self) -> None:
-        if self.settings["constraint_model"] == "separate" and self.settings["screening"] == "rank":
-            raise InputError(field="driver.constraint_model",
-                             reason='"separate" needs screening = "improvement" (rank screening ranks the aggregate)')
         super()._setup()
         problem = self.problem
         count = int(round(self.settings["reference_share"] * self.settings["pop_size"]))
@@ -259,7 +255,8 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                 self.surrogates = Surrogates.fit(self.data["u"], self.data["F"], self.data["G"],
                                                  thetas=None if refit else self.thetas,
                                                  fit_points=self.settings["fit_points"],
-                                                 separate=self.settings["constraint_model"] == "separate",
+                                                 separate=self.settings["constraint_model"] == "separate"
+                                                 and self.settings["screening"] == "improvement",
                                                  max_iter=self.settings["gp_max_iter"])
             if refit or len(self.surrogates.thetas) != len(self.thetas or ()):
                 self.fitted_at = n

@@ -226,7 +226,7 @@ def test_first_generation_perturbs_the_reference_design_with_reference_share(mon
     assert np.array_equal(without, make_driver("surrogate_nsga2", problem, {"pop_size": 10, "n_offsprings": 4,
                                                                             "n_gen": 2, "seed": 1}).ask())
     monkeypatch.setattr(problem, "reference_design", lambda: tuple(0.3 + 0.05 * np.arange(8)))
-    base = {"pop_size": 10, "n_offsprings": 4, "n_gen": 2, "seed": 1, "include_reference": True}
+    base = {"pop_size": 10, "n_offsprings": 4, "n_gen": 2, "seed": 1, "include_reference": True, "reference_share": 0.0}
     plain = make_driver("surrogate_nsga2", problem, base).ask()
     settings = base | {"reference_share": 0.4, "reference_scale": 0.05, "local_rate": 0.5}
     first = make_driver("surrogate_nsga2", problem, settings).ask()
@@ -289,7 +289,7 @@ def test_options_are_validated_at_once():
         make_driver("surrogate_nsga2", problem, {"screening": "best"})
 
 
-def test_separate_constraint_gps_multiply_their_probabilities():
+def test_separate_constraint_gps_multiply_their_probabilities(monkeypatch):
     """One GP per constraint ever violated; the log probability of feasibility is their sum,
     and it separates designs inside the feasible region from those outside."""
     from pcopt.solvers._screening import Surrogates
@@ -307,8 +307,15 @@ def test_separate_constraint_gps_multiply_their_probabilities():
     by_gp = [log_ndtr(-m / s) for m, s in (gp.predict(probe) for gp in separate.separate)]
     assert np.allclose(log_pof, by_gp[0] + by_gp[1])
     assert log_pof[0] > np.log(0.9) and np.all(log_pof[1:] < np.log(0.1)) and log_pof[3] < min(log_pof[1:3])
-    with pytest.raises(InputError, match=r"driver\.constraint_model: \"separate\" needs screening"):
-        make_driver("surrogate_nsga2", make_problem("bnh"), {"constraint_model": "separate", "screening": "rank"})
+    for screening, expected in (("rank", False), ("improvement", True)):  # rank screening ranks the aggregate
+        asked, original = [], Surrogates.fit.__func__
+        monkeypatch.setattr(Surrogates, "fit", classmethod(lambda cls, *a, **k: asked.append(k["separate"])
+                                                           or original(cls, *a, **k)))
+        driver = make_driver("surrogate_nsga2", make_problem("bnh"), {"pop_size": 8, "n_offsprings": 4, "n_gen": 2,
+                                                                      "screening": screening})
+        run(driver, Evaluator(driver.problem, MemoryStore()))
+        assert driver.settings["constraint_model"] == "separate" and asked == [expected]
+        monkeypatch.undo()
 
 
 KILLED_STUDY = """
