@@ -2,8 +2,13 @@
 processes trained on every evaluation the driver has been told; only the most promising share
 is simulated.
 
-* Generation 1 is NSGA-II's: ``pop_size`` random designs (the reference design first with
-  ``include_reference``), all evaluated.
+* Generation 1 is NSGA-II's: ``pop_size`` random designs, all evaluated. With
+  ``include_reference`` (and a problem that has a reference design) the reference design
+  comes first and the share ``reference_share`` of the population are Gaussian perturbations
+  of it (``reference_scale`` in the unit cube, each variable moved with probability
+  ``local_rate``; :class:`ReferenceNeighbourhood`): random designs of a constrained problem are
+  mostly infeasible (on ``catenary_pantograph22`` all 29 of a generation), its neighbourhood
+  gives the GPs feasible data from the start.
 * Each later generation: a pool of ``candidates x n_offsprings`` candidates, of which the
   share ``local_share`` are Gaussian perturbations (``local_scale`` in the unit cube, each
   variable moved with probability ``local_rate``) of the feasible non-dominated designs told,
@@ -12,18 +17,24 @@ is simulated.
   :mod:`.nsga2`); those whose snapped design was already told are dropped. GPs predict the
   rest and ``n_offsprings`` are picked:
 
-  - ``screening = "improvement"`` (default, :func:`._improvement.choose`): one at a time, by
+  - ``screening = "improvement"`` (default, :func:`._improvement.choose`): first
+    ``refine_rounds`` rounds each add ``refine_share`` x the pool size of perturbations of the
+    ``n_offsprings`` candidates of most promise (:func:`._improvement.score`), at half the
+    previous round's scale (from ``local_scale`` / 2): a cheap search of the acquisition on
+    the GPs. Then picks one at a time, by
     the hypervolume the optimistic prediction (mean − ``kappa`` · std) adds to the feasible
-    front of all the data told, times the predicted probability of feasibility; each pick's
-    predicted mean joins the front, so the next picks spread along it. Objectives are scaled
-    by the range of the feasible data (``objective_scale = "data"``) or of the front.
+    front of all the data told, times the predicted probability of feasibility (one GP per
+    constraint ever violated, ``constraint_model = "separate"``, or one of the aggregate);
+    each pick's predicted mean joins the front, so the next picks spread along it. Objectives
+    are scaled by the range of the feasible data (``objective_scale = "data"``) or of the front.
   - ``screening = "rank"`` (the first version): the optimistic predictions ranked among the
     population as NSGA-II's survival ranks them (:func:`._screening.choose`: feasible first,
     non-dominated front, crowding; infeasible by predicted violation).
 
   Only those are asked, told to pymoo, and compete for survival with their true values.
-* Surrogate: one GP per objective and one of the aggregated scaled constraint (see
-  :mod:`._screening`), the BO driver's Matérn-5/2 ARD GP (:mod:`._gp`) on the unit cube.
+* Surrogate: one GP per objective and one per constraint ever violated (or, with
+  ``constraint_model = "aggregate"`` and always for rank screening, one of the aggregated
+  scaled constraint, see :mod:`._screening`), the BO driver's Matérn-5/2 ARD GP (:mod:`._gp`) on the unit cube.
   Why a GP and not an MLP ensemble: the data are tens to a few hundred designs (a GP's
   regime; an MLP of 22 inputs is under-determined there and its ensemble spread is a poor
   uncertainty), the screening needs a calibrated predictive standard deviation (the
