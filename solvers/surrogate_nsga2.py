@@ -2,8 +2,13 @@
 processes trained on every evaluation the driver has been told; only the most promising share
 is simulated.
 
-* Generation 1 is NSGA-II's: ``pop_size`` random designs (the reference design first with
-  ``include_reference``), all evaluated.
+* Generation 1 is NSGA-II's: ``pop_size`` random designs, all evaluated. With
+  ``include_reference`` (and a problem that has a reference design) the reference design
+  comes first and the share ``reference_share`` of the population are Gaussian perturbations
+  of it (``reference_scale`` in the unit cube, each variable moved with probability
+  ``local_rate``; :class:`ReferenceNeighbourhood`): random designs of a constrained problem are
+  mostly infeasible (on ``catenary_pantograph22`` all 29 of a generation), its neighbourhood
+  gives the GPs feasible data from the start.
 * Each later generation: a pool of ``candidates x n_offsprings`` candidates, of which the
   share ``local_share`` are Gaussian perturbations (``local_scale`` in the unit cube, each
   variable moved with probability ``local_rate``) of the feasible non-dominated designs told,
@@ -12,18 +17,24 @@ is simulated.
   :mod:`.nsga2`); those whose snapped design was already told are dropped. GPs predict the
   rest and ``n_offsprings`` are picked:
 
-  - ``screening = "improvement"`` (default, :func:`._improvement.choose`): one at a time, by
+  - ``screening = "improvement"`` (default, :func:`._improvement.choose`): first
+    ``refine_rounds`` rounds each add ``refine_share`` x the pool size of perturbations of the
+    ``n_offsprings`` candidates of most promise (:func:`._improvement.score`), at half the
+    previous round's scale (from ``local_scale`` / 2): a cheap search of the acquisition on
+    the GPs. Then picks one at a time, by
     the hypervolume the optimistic prediction (mean − ``kappa`` · std) adds to the feasible
-    front of all the data told, times the predicted probability of feasibility; each pick's
-    predicted mean joins the front, so the next picks spread along it. Objectives are scaled
-    by the range of the feasible data (``objective_scale = "data"``) or of the front.
+    front of all the data told, times the predicted probability of feasibility (one GP per
+    constraint ever violated, ``constraint_model = "separate"``, or one of the aggregate);
+    each pick's predicted mean joins the front, so the next picks spread along it. Objectives
+    are scaled by the range of the feasible data (``objective_scale = "data"``) or of the front.
   - ``screening = "rank"`` (the first version): the optimistic predictions ranked among the
     population as NSGA-II's survival ranks them (:func:`._screening.choose`: feasible first,
     non-dominated front, crowding; infeasible by predicted violation).
 
   Only those are asked, told to pymoo, and compete for survival with their true values.
-* Surrogate: one GP per objective and one of the aggregated scaled constraint (see
-  :mod:`._screening`), the BO driver's Matérn-5/2 ARD GP (:mod:`._gp`) on the unit cube.
+* Surrogate: one GP per objective and one per constraint ever violated (or, with
+  ``constraint_model = "aggregate"`` and always for rank screening, one of the aggregated
+  scaled constraint, see :mod:`._screening`), the BO driver's Matérn-5/2 ARD GP (:mod:`._gp`) on the unit cube.
   Why a GP and not an MLP ensemble: the data are tens to a few hundred designs (a GP's
   regime; an MLP of 22 inputs is under-determined there and its ensemble spread is a poor
   uncertainty), the screening needs a calibrated predictive standard deviation (the
@@ -47,14 +58,13 @@ from threadpoolctl import threadpool_limits
 from pymoo.core.population import Population
 
 from pcopt.driver import Option
-from pcopt.errors import InputError
 from pcopt.pareto import non_dominated
 from pcopt.problem import Status
 
 from . import _improvement
 from ._common import UnitCube
 from ._screening import Surrogates, choose
-from .nsga2 import NSGA2Driver
+from .nsga2 import NSGA2Driver, ReferenceSampling
 
 SCREENINGS = ("improvement", "rank")
 SCALES = ("front", "data")
@@ -65,6 +75,28 @@ _OWN_DEFAULTS = {  # the NSGA-II options whose default or meaning differ here
     "n_offsprings": Option(name="n_offsprings", type=int, default=0, low=0, high=100_000,
                            doc="offspring simulated per generation; 0: pop_size / 2"),
 }
+
+
+class ReferenceNeighbourhood(ReferenceSampling):
+    """The first generation with ``reference_share``: the reference design, ``count``
+    Gaussian perturbations of it (``scale`` in the unit cube, each variable moved with
+    probability ``rate``, at least one; drawn from a generator of ``seed``), the rest uniform
+    random (pymoo's draws, as without the share)."""
+
+    def __init__(self, reference, *, lower, upper, count: int, scale: float, rate: float, seed: int):
+        super().__init__(reference)
+        self.lower, self.span = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float) - np.asarray(lower, dtype=float)
+        self.count, self.scale, self.rate, self.seed = count, scale, rate, seed
+
+    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
+        X = super()._do(problem, n_samples, *args, random_state=random_state, **kwargs)
+        count = min(self.count, n_samples - 1)
+        rng = np.random.default_rng([self.seed, 0, 2])
+        u = np.repeat(((self.reference - self.lower) / self.span)[None, :], count, axis=0)
+        mask = rng.uniform(size=u.shape) < self.rate
+        mask[np.arange(count), rng.integers(u.shape[1], size=count)] = True
+        X[1:1 + count] = self.lower + np.clip(u + rng.normal(0.0, self.scale, size=u.shape) * mask, 0.0, 1.0) * self.span
+        return X
 
 
 class SurrogateNSGA2Driver(NSGA2Driver):
@@ -84,23 +116,36 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                    "feasibility; rank: NSGA-II's survival rank of the optimistic prediction"),
         Option(name="objective_scale", type=str, choices=SCALES, default="data",
                doc="improvement screening: objectives scaled by the range of the feasible front or of all feasible data"),
-        Option(name="constraint_model", type=str, choices=CONSTRAINT_MODELS, default="aggregate",
-               doc="aggregate: one GP of max_j g_j / s_j; separate: one GP per constraint ever violated "
-                   "(improvement screening only)"),
-        Option(name="local_share", type=float, default=0.5, low=0.0, high=0.95,
+        Option(name="constraint_model", type=str, choices=CONSTRAINT_MODELS, default="separate",
+               doc="improvement screening: separate: one GP per constraint ever violated; aggregate: one GP of "
+                   "max_j g_j / s_j (rank screening always ranks the aggregate)"),
+        Option(name="local_share", type=float, default=0.8, low=0.0, high=0.95,
                doc="share of the candidates made by perturbing the feasible front's designs"),
         Option(name="local_scale", type=float, default=0.1, low=1e-4, high=1.0,
                doc="standard deviation of those perturbations, unit-cube lengths"),
-        Option(name="local_rate", type=float, default=1.0, low=0.0, high=1.0,
+        Option(name="local_rate", type=float, default=0.2, low=0.0, high=1.0,
                doc="probability that a perturbation moves each variable (at least one moves)"),
+        Option(name="reference_share", type=float, default=0.5, low=0.0, high=0.95,
+               doc="share of the first generation made by perturbing the reference design "
+                   "(with include_reference and a problem that has one)"),
+        Option(name="reference_scale", type=float, default=0.2, low=1e-4, high=1.0,
+               doc="standard deviation of those perturbations, unit-cube lengths (variables moved with local_rate)"),
+        Option(name="refine_rounds", type=int, default=2, low=0, high=20,
+               doc="improvement screening: rounds of candidates perturbed (at half the previous scale) "
+                   "from the n_offsprings most promising ones before the picks (0: none)"),
+        Option(name="refine_share", type=float, default=0.5, low=0.0, high=10.0,
+               doc="candidates made per refinement round, as a share of the pool (candidates x n_offsprings)"),
     )
 
     def _setup(self) -> None:
-        if self.settings["constraint_model"] == "separate" and self.settings["screening"] == "rank":
-            raise InputError(field="driver.constraint_model",
-                             reason='"separate" needs screening = "improvement" (rank screening ranks the aggregate)')
         super()._setup()
         problem = self.problem
+        count = int(round(self.settings["reference_share"] * self.settings["pop_size"]))
+        if count and isinstance(self.algorithm.initialization.sampling, ReferenceSampling):  # include_reference
+            reference = self.algorithm.initialization.sampling.reference
+            self.algorithm.initialization.sampling = ReferenceNeighbourhood(
+                reference, lower=problem.lower, upper=problem.upper, count=count,
+                scale=self.settings["reference_scale"], rate=self.settings["local_rate"], seed=self.seed)
         self.cube = UnitCube(problem)
         n_obj, n_con = len(problem.objectives), len(problem.constraints)
         self.data = {"u": np.empty((0, problem.n_var)), "F": np.empty((0, n_obj)), "G": np.empty((0, n_con))}
@@ -139,17 +184,65 @@ class SurrogateNSGA2Driver(NSGA2Driver):
             return offspring[:self.n_offsprings]
         surrogates = self._surrogates()
         if self.settings["screening"] == "improvement":
-            with threadpool_limits(1):
-                mean, std, log_pof = surrogates.predict(self.cube.to_u(offspring.get("X")))
             F_feasible = self.data["F"][np.all(self.data["G"] <= 0.0, axis=1)]
-            return offspring[_improvement.choose(F_feasible, mean - self.settings["kappa"] * std, mean, log_pof,
-                                                 self.n_offsprings, self.settings["objective_scale"])]
+            with threadpool_limits(1):
+                X, mean, std, log_pof = self._refined(offspring.get("X"), surrogates, F_feasible, keys)
+            kappa = self.settings["kappa"]
+            chosen = _improvement.choose(F_feasible, mean - kappa * std, mean, log_pof,
+                                         self.n_offsprings, self.settings["objective_scale"])
+            if len(X) > len(offspring):
+                offspring = Population.merge(offspring, Population.new(X=X[len(offspring):]))
+            return offspring[chosen]
         with threadpool_limits(1):
             F_cand, v_cand = surrogates.optimistic(self.cube.to_u(offspring.get("X")), self.settings["kappa"])
         pop = self.algorithm.pop
         F_pop, G_pop = pop.get("F"), pop.get("G") if self.problem.constraints else np.zeros((len(pop), 0))
         v_pop = surrogates.violation(G_pop) if self.problem.constraints else np.zeros(len(pop))
         return offspring[choose(F_pop, v_pop, F_cand, v_cand, self.n_offsprings)]
+
+    def _refined(self, X: np.ndarray, surrogates: Surrogates, F_feasible: np.ndarray, keys: set):
+        """The candidates ``X`` and, after ``refine_rounds`` rounds, candidates near the most
+        promising ones: each round perturbs the ``n_offsprings`` best by
+        :func:`._improvement.score` (Gaussian, half the previous round's scale, starting at
+        half ``local_scale``; each variable moved with probability ``local_rate``), making
+        ``refine_share`` of the pool size, snapped and new. Returns the designs and their
+        predictions (mean, std, log probability of feasibility). ``keys``: the snapped designs
+        already among the candidates (extended)."""
+        s = self.settings
+        u = self.cube.to_u(X)
+        mean, std, log_pof = surrogates.predict(u)
+        rounds, count = s["refine_rounds"], int(round(s["refine_share"] * self._pool_size()))
+        if not rounds or not count:
+            return X, mean, std, log_pof
+        rng = np.random.default_rng([self.seed, self.generations_told, 1])
+        scale = s["local_scale"]
+        for _ in range(rounds):
+            scale /= 2.0
+            promise = _improvement.score(F_feasible, mean - s["kappa"] * std, log_pof, s["objective_scale"])
+            best = np.argsort(-promise, kind="stable")[:self.n_offsprings]
+            moved = self._perturbed(u[best], rng, count, scale)
+            new = []
+            for i, x in enumerate(moved):
+                if tuple(x) not in self.seen and tuple(x) not in keys:
+                    new.append(i)
+                    keys.add(tuple(x))
+            if not new:
+                continue
+            u_new = self.cube.to_u(moved[new])
+            m_new, s_new, l_new = surrogates.predict(u_new)
+            X, u = np.vstack([X, moved[new]]), np.vstack([u, u_new])
+            mean, std, log_pof = np.vstack([mean, m_new]), np.vstack([std, s_new]), np.concatenate([log_pof, l_new])
+        return X, mean, std, log_pof
+
+    def _perturbed(self, parents: np.ndarray, rng: np.random.Generator, count: int, scale: float) -> np.ndarray:
+        """``count`` snapped designs: Gaussian steps (``scale``, unit cube) from parents drawn
+        at random, each variable moved with probability ``local_rate`` (at least one)."""
+        base = parents[rng.integers(len(parents), size=count)]
+        step = rng.normal(0.0, scale, size=base.shape)
+        mask = rng.uniform(size=base.shape) < self.settings["local_rate"]
+        mask[np.arange(count), rng.integers(base.shape[1], size=count)] = True
+        moved = self.cube.to_x(np.clip(base + step * mask, 0.0, 1.0))
+        return np.array([self.problem.snap(x) for x in moved], dtype=float).reshape(count, self.problem.n_var)
 
     def _local_candidates(self) -> np.ndarray:
         """Snapped Gaussian perturbations (``local_scale`` in the unit cube) of the feasible
@@ -162,13 +255,7 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         else:
             parents = self.cube.to_u(self.algorithm.pop.get("X")[:max(1, len(self.algorithm.pop) // 4)])
         rng = np.random.default_rng([self.seed, self.generations_told])
-        count = self._local_count()
-        base = parents[rng.integers(len(parents), size=count)]
-        step = rng.normal(0.0, self.settings["local_scale"], size=base.shape)
-        mask = rng.uniform(size=base.shape) < self.settings["local_rate"]
-        mask[np.arange(count), rng.integers(base.shape[1], size=count)] = True
-        moved = self.cube.to_x(np.clip(base + step * mask, 0.0, 1.0))
-        return np.array([self.problem.snap(x) for x in moved], dtype=float).reshape(count, self.problem.n_var)
+        return self._perturbed(parents, rng, self._local_count(), self.settings["local_scale"])
 
     def _surrogates(self) -> Surrogates:
         """The GPs of the data told: hyperparameters refitted once the data grew enough."""
@@ -179,7 +266,8 @@ class SurrogateNSGA2Driver(NSGA2Driver):
                 self.surrogates = Surrogates.fit(self.data["u"], self.data["F"], self.data["G"],
                                                  thetas=None if refit else self.thetas,
                                                  fit_points=self.settings["fit_points"],
-                                                 separate=self.settings["constraint_model"] == "separate",
+                                                 separate=self.settings["constraint_model"] == "separate"
+                                                 and self.settings["screening"] == "improvement",
                                                  max_iter=self.settings["gp_max_iter"])
             if refit or len(self.surrogates.thetas) != len(self.thetas or ()):
                 self.fitted_at = n

@@ -173,6 +173,97 @@ def test_improvement_choice_weighs_feasibility_and_spreads_along_the_front():
     assert _improvement.choose(np.empty((0, 2)), lcb, lcb, log_ndtr([0.0, 1.0, -1.0, 2.0, 0.5]), 3) == [3, 1, 4]
 
 
+def test_score_ranks_candidates_as_the_first_pick_does():
+    rng = np.random.default_rng(5)
+    F_feasible = rng.uniform(size=(15, 2))
+    for trial in range(20):
+        lcb = rng.uniform(-0.1, 1.0, size=(30, 2))
+        log_pof = log_ndtr(rng.normal(0.0, 2.0, size=30))
+        score = _improvement.score(F_feasible, lcb, log_pof, "data")
+        assert int(np.argmax(score)) == _improvement.choose(F_feasible, lcb, lcb, log_pof, 1, "data")[0]
+    dominated = np.array([[2.0, 2.0], [3.0, 3.0], [0.0, 0.0]])  # the first two improve nothing
+    score = _improvement.score(F_feasible, dominated, np.log([0.9, 0.9, 0.01]), "data")
+    assert score[2] > 0 > score[0] > score[1]  # an improving one first, then by distance to the front
+    assert np.array_equal(_improvement.score(np.empty((0, 2)), dominated, np.log([0.2, 0.9, 0.5])),
+                          np.log([0.2, 0.9, 0.5]))
+
+
+def test_refinement_adds_new_candidates_near_the_most_promising_ones():
+    problem = make_problem("zdt1", {"n_var": 8})
+    settings = {"pop_size": 10, "n_offsprings": 4, "candidates": 5, "n_gen": 3, "seed": 2,
+                "refine_rounds": 2, "refine_share": 0.5, "local_scale": 0.1, "local_rate": 0.5}
+    driver = make_driver("surrogate_nsga2", problem, settings)
+    evaluator = Evaluator(problem, MemoryStore())
+    designs = driver.ask()
+    driver.tell(designs, evaluator.evaluate_batch(designs))
+    pool = driver._local_candidates()
+    surrogates = driver._surrogates()
+    F_feasible = driver.data["F"]
+    X, mean, std, log_pof = driver._refined(pool, surrogates, F_feasible, {tuple(x) for x in pool})
+    extra = X[len(pool):]
+    assert np.array_equal(X[:len(pool)], pool) and 0 < len(extra) <= 2 * 10  # two rounds of 0.5 x 20
+    assert len(mean) == len(std) == len(log_pof) == len(X)
+    assert all(problem.snap(x) == tuple(x) for x in extra) and len({tuple(x) for x in X}) == len(X)
+    assert not {tuple(x) for x in extra} & driver.seen
+    expected_mean, expected_std, _ = surrogates.predict(driver.cube.to_u(X))
+    assert np.allclose(mean, expected_mean) and np.allclose(std, expected_std)
+    # parents: the 4 most promising of the pool, then of the pool and the first round's designs;
+    # each extra design lies within a few of its round's steps (0.05, 0.025) of one of them
+    promise = _improvement.score(F_feasible, mean[:len(pool)] - 0.5 * std[:len(pool)], log_pof[:len(pool)], "data")
+    parents = driver.cube.to_u(np.vstack([pool[np.argsort(-promise, kind="stable")[:4]], extra]))
+    u_extra = driver.cube.to_u(extra)
+    nearest = np.min(np.abs(u_extra[:, None, :] - parents[None, :, :]).max(axis=2)
+                     + np.eye(len(extra), len(parents), 4) * 9.0, axis=1)
+    assert np.all(nearest < 0.25)
+    again = driver._refined(pool, surrogates, F_feasible, {tuple(x) for x in pool})[0]
+    assert np.array_equal(X, again)  # the seed and the generation fix them
+
+
+def test_first_generation_perturbs_the_reference_design_with_reference_share(monkeypatch):
+    problem = make_problem("zdt1", {"n_var": 8})
+    without = make_driver("surrogate_nsga2", problem, {"pop_size": 10, "n_offsprings": 4, "n_gen": 2, "seed": 1,
+                                                       "include_reference": True, "reference_share": 0.4}).ask()
+    assert np.array_equal(without, make_driver("surrogate_nsga2", problem, {"pop_size": 10, "n_offsprings": 4,
+                                                                            "n_gen": 2, "seed": 1}).ask())
+    monkeypatch.setattr(problem, "reference_design", lambda: tuple(0.3 + 0.05 * np.arange(8)))
+    base = {"pop_size": 10, "n_offsprings": 4, "n_gen": 2, "seed": 1, "include_reference": True, "reference_share": 0.0}
+    plain = make_driver("surrogate_nsga2", problem, base).ask()
+    settings = base | {"reference_share": 0.4, "reference_scale": 0.05, "local_rate": 0.5}
+    first = make_driver("surrogate_nsga2", problem, settings).ask()
+    reference = np.array(problem.snap(problem.reference_design()))
+    assert np.array_equal(first[0], reference) and np.array_equal(plain[0], reference)
+    assert np.array_equal(first[5:], plain[5:])  # the uniform ones are pymoo's draws, as without the share
+    step = (first[1:5] - reference) / (problem.upper - problem.lower)
+    assert np.all(np.abs(step).max(axis=1) < 0.3) and np.all(np.sum(step != 0, axis=1) >= 1)
+    assert np.all(np.abs((plain[1:] - reference) / (problem.upper - problem.lower)).max(axis=1) > 0.3)
+    assert all(problem.snap(x) == tuple(x) for x in first)
+    assert np.array_equal(first, make_driver("surrogate_nsga2", problem, settings).ask())
+
+
+def test_restored_state_continues_exactly_with_reference_share_and_refinement(monkeypatch):
+    """The defaults (reference perturbations in generation 1, refinement rounds) on BNH with a
+    reference design: a pickled checkpoint after the first or third tell continues exactly."""
+    import pickle
+
+    problem = make_problem("bnh")
+    monkeypatch.setattr(problem, "reference_design", lambda: (2.5, 1.5))
+    settings = {"pop_size": 8, "n_offsprings": 4, "candidates": 5, "n_gen": 5, "seed": 4, "include_reference": True}
+    evaluator = Evaluator(problem, MemoryStore())
+    whole = np.vstack(run(make_driver("surrogate_nsga2", problem, settings), evaluator))
+    assert np.array_equal(whole[0], problem.snap((2.5, 1.5)))
+    for stop_after in (1, 3):
+        first, done = make_driver("surrogate_nsga2", problem, settings), []
+        for _ in range(stop_after):
+            designs = first.ask()
+            first.tell(designs, evaluator.evaluate_batch(designs))
+            done.append(designs)
+        state = pickle.loads(pickle.dumps(first.state()))
+        first.ask()  # asked, then lost
+        resumed = make_driver("surrogate_nsga2", problem, settings)
+        resumed.restore(state)
+        assert np.array_equal(np.vstack(done + run(resumed, evaluator)), whole)
+
+
 def test_hyperparameters_are_refitted_as_the_data_grows():
     """refit_growth 0.5, 6 designs then 3 per generation: fits at 6, 9 (>= 1.5 x 6), 15 (>= 13.5)
     and 24 (>= 22.5) designs; in between the GPs keep their hyperparameters."""
@@ -222,7 +313,7 @@ def test_options_are_validated_at_once():
         make_driver("surrogate_nsga2", problem, {"screening": "best"})
 
 
-def test_separate_constraint_gps_multiply_their_probabilities():
+def test_separate_constraint_gps_multiply_their_probabilities(monkeypatch):
     """One GP per constraint ever violated; the log probability of feasibility is their sum,
     and it separates designs inside the feasible region from those outside."""
     from pcopt.solvers._screening import Surrogates
@@ -240,8 +331,15 @@ def test_separate_constraint_gps_multiply_their_probabilities():
     by_gp = [log_ndtr(-m / s) for m, s in (gp.predict(probe) for gp in separate.separate)]
     assert np.allclose(log_pof, by_gp[0] + by_gp[1])
     assert log_pof[0] > np.log(0.9) and np.all(log_pof[1:] < np.log(0.1)) and log_pof[3] < min(log_pof[1:3])
-    with pytest.raises(InputError, match=r"driver\.constraint_model: \"separate\" needs screening"):
-        make_driver("surrogate_nsga2", make_problem("bnh"), {"constraint_model": "separate", "screening": "rank"})
+    for screening, expected in (("rank", False), ("improvement", True)):  # rank screening ranks the aggregate
+        asked, original = [], Surrogates.fit.__func__
+        monkeypatch.setattr(Surrogates, "fit", classmethod(lambda cls, *a, **k: asked.append(k["separate"])
+                                                           or original(cls, *a, **k)))
+        driver = make_driver("surrogate_nsga2", make_problem("bnh"), {"pop_size": 8, "n_offsprings": 4, "n_gen": 2,
+                                                                      "screening": screening})
+        run(driver, Evaluator(driver.problem, MemoryStore()))
+        assert driver.settings["constraint_model"] == "separate" and asked == [expected]
+        monkeypatch.undo()
 
 
 KILLED_STUDY = """
