@@ -10,6 +10,7 @@ step instead of n_var + 1 for a finite difference.
 from __future__ import annotations
 
 import math
+import threading
 from typing import Sequence
 
 import numpy as np
@@ -107,12 +108,6 @@ class ConstrainedEI:
         return value, gradient
 
 
-def _negated(acquisition, u: np.ndarray) -> tuple[float, np.ndarray]:
-    """-acquisition and its analytic gradient at one point."""
-    value, gradient = acquisition.value_and_gradient(u[None])
-    return -float(value[0]), -gradient[0]
-
-
 def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.ndarray,
              n_candidates: int, n_starts: int, max_iter: int = 60, joint: bool = True,
              ftol: float = 2.2e-9, gtol: float = 1e-5) -> list[tuple[float, np.ndarray]]:
@@ -136,13 +131,91 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     if joint:
         found += _joint_climb(acquisition, starts, max_iter)
     else:
-        for start in starts:
-            result = minimize(lambda u: _negated(acquisition, u), start, jac=True, method="L-BFGS-B",
-                              bounds=[(0.0, 1.0)] * n_var, options={"maxiter": max_iter, "ftol": ftol, "gtol": gtol})
+        options = {"maxiter": max_iter, "ftol": ftol, "gtol": gtol}
+        for result in Lockstep(acquisition.value_and_gradient, len(starts)).minimise(starts, options):
             if np.isfinite(result.fun):
                 found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
     found.sort(key=lambda t: -t[0])
     return found
+
+
+class Lockstep:
+    """Separate L-BFGS-B climbs (one per start, each with its own iterates, memory and stopping
+    test, as one ``minimize`` each) that share their function evaluations: every climb runs
+    in a thread of its own and hands its next point to :meth:`_value`; once every unfinished
+    climb has handed one, the last of them evaluates ``value_and_gradient`` on all those
+    points at once, in start order, and wakes the others. One call of the models at k points
+    costs a fraction of k calls at one point (one pass over each Cholesky factor, one set of
+    array operations). No timing enters a result: a round's batch is the points of the
+    climbs still running, so the same starts give the same climbs, run after run."""
+
+    def __init__(self, value_and_gradient, k: int):
+        self.value_and_gradient, self.k = value_and_gradient, k
+        self.condition = threading.Condition()
+        self.points: list[np.ndarray | None] = [None] * k
+        self.answers: list[tuple[float, np.ndarray] | None] = [None] * k
+        self.running, self.waiting, self.batch = k, 0, 0
+        self.error: BaseException | None = None
+
+    def minimise(self, starts: np.ndarray, options: dict) -> list:
+        """One scipy ``OptimizeResult`` per start, in start order."""
+        results: list = [None] * self.k
+        bounds = [(0.0, 1.0)] * starts.shape[1]
+
+        def climb(i: int) -> None:
+            try:
+                results[i] = minimize(self._value, starts[i], args=(i,), jac=True, method="L-BFGS-B",
+                                      bounds=bounds, options=options)
+            except BaseException as error:  # noqa: BLE001 - handed to the caller below
+                with self.condition:
+                    self.error = self.error or error
+            finally:
+                with self.condition:
+                    self.running -= 1
+                    if self.running and self.waiting == self.running:
+                        self._evaluate()
+
+        threads = [threading.Thread(target=climb, args=(i,)) for i in range(self.k)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        if self.error is not None:
+            raise self.error
+        return results
+
+    def _value(self, u: np.ndarray, i: int) -> tuple[float, np.ndarray]:
+        """-acquisition and its gradient at climb i's point ``u``, evaluated with the others'."""
+        with self.condition:
+            if self.error is not None:
+                raise RuntimeError("another climb failed")
+            self.points[i] = np.array(u, dtype=float)
+            self.waiting += 1
+            batch = self.batch
+            if self.waiting == self.running:
+                self._evaluate()
+            else:
+                while self.batch == batch:
+                    self.condition.wait()
+            if self.error is not None:
+                raise RuntimeError("another climb failed")
+            answer, self.answers[i] = self.answers[i], None
+            return answer
+
+    def _evaluate(self) -> None:
+        """Evaluate the handed points together (the lock held); wake their climbs."""
+        which = [j for j in range(self.k) if self.points[j] is not None]
+        try:
+            value, gradient = self.value_and_gradient(np.array([self.points[j] for j in which]))
+            for row, j in enumerate(which):
+                self.answers[j] = (-float(value[row]), -gradient[row])
+        except BaseException as error:  # noqa: BLE001 - every climb stops; minimise raises it
+            self.error = self.error or error
+        for j in which:
+            self.points[j] = None
+        self.waiting = 0
+        self.batch += 1
+        self.condition.notify_all()
 
 
 def _joint_climb(acquisition, starts: np.ndarray, max_iter: int) -> list[tuple[float, np.ndarray]]:

@@ -31,6 +31,7 @@ LENGTH_SCALE_BOUNDS = (1e-2, 1e2)  # unit-cube lengths
 NOISE_BOUNDS = (1e-8, 1e-1)  # variance, in standardised output units
 AMPLITUDE_BOUNDS = (1e-3, 1e3)
 JITTER = 1e-8  # added to the kernel diagonal
+TRSV_POINTS = 16  # Stack: up to this many points, one BLAS trsv per point and factor
 SCREEN_BATCH = 64  # Stack.predict: batches this large without gradients (the acquisition's random screen)
 # use the expanded squared distance, whose round-off (~1e-8 of r near the data) only ranks starts
 WARM_LENGTH_MAX = 1.0  # unit-cube length: a warm start's length scales begin at most here (*assumption*)
@@ -81,8 +82,10 @@ def _inverse(L: np.ndarray) -> np.ndarray:
     inverse, info = lapack.dpotri(L, lower=1)
     if info != 0:
         return cho_solve((L, True), np.eye(len(L)), check_finite=False)
-    lower = np.tril(inverse)
-    return lower + np.tril(inverse, -1).T
+    lower = np.tril(inverse)  # potri writes the lower triangle only
+    full = lower + lower.T
+    full[np.diag_indices(len(L))] *= 0.5
+    return full
 
 
 def _lbfgs(max_iter: int, u: np.ndarray, z: np.ndarray):
@@ -235,11 +238,13 @@ class Stack:
                                                   and np.array_equal(a.gp.X_train_, b.gp.X_train_))
 
     @staticmethod
-    def _solve(L: np.ndarray, b: np.ndarray, trans: int) -> np.ndarray:
-        """L^-1 b (trans 0) or L^-T b (trans 1), b (n, m); one point through BLAS trsv directly."""
-        if b.shape[1] == 1:
-            return blas.dtrsv(L, b[:, 0], lower=1, trans=trans)[:, None]
-        return solve_triangular(L, b, lower=True, trans=trans, check_finite=False)
+    def _solve(L: np.ndarray, rows: np.ndarray, trans: int) -> np.ndarray:
+        """L^-1 b (trans 0) or L^-T b (trans 1) for every row b of ``rows`` (m, n), as rows;
+        up to ``TRSV_POINTS`` points one BLAS trsv each (OpenBLAS's trsm is several times
+        slower than that at a few right-hand sides)."""
+        if len(rows) <= TRSV_POINTS:
+            return np.array([blas.dtrsv(L, row, lower=1, trans=trans) for row in rows])
+        return solve_triangular(L, rows.T, lower=True, trans=trans, check_finite=False).T
 
     def predict(self, u: np.ndarray, *, gradient: bool = False):
         """Means and standard deviations (M, m) at ``u`` (m, n_var); with ``gradient``, also
@@ -263,12 +268,12 @@ class Stack:
         k_trans *= self.amplitude
         of = self.kernel_of
         mean = np.einsum("Mkn,Mn->Mk", k_trans[of], self.alpha)
-        v = [self._solve(L, k.T, 0) for L, k in zip(self.L, k_trans)]  # (n, m) each
-        var = self.amplitude[:, :, 0] + self.noise - np.array([np.einsum("ij,ij->j", vi, vi) for vi in v])
+        v = np.array([self._solve(L, k, 0) for L, k in zip(self.L, k_trans)])  # (K, m, n): L^-1 k
+        var = self.amplitude[:, :, 0] + self.noise - np.einsum("kmn,kmn->km", v, v)
         std = np.sqrt(np.maximum(var, 1e-24))
         if not gradient:
             return self.y_mean + self.y_std * mean, self.y_std * std[of]
-        w = np.array([self._solve(L, vi, 1).T for L, vi in zip(self.L, v)])  # (K, m, n): K^-1 k
+        w = np.array([self._solve(L, vk, 1) for L, vk in zip(self.L, v)])  # (K, m, n): K^-1 k
         c = (-5.0 / 3.0) * self.amplitude * (1.0 + r) * e  # (K, m, n)
         d_mean = np.matmul((c[of] * self.alpha[:, None, :]).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (M, m, d)
         d_var = -2.0 * np.matmul((c * w).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (K, m, d)
