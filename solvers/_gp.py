@@ -32,7 +32,7 @@ NOISE_BOUNDS = (1e-8, 1e-1)  # variance, in standardised output units
 AMPLITUDE_BOUNDS = (1e-3, 1e3)
 JITTER = 1e-8  # added to the kernel diagonal
 TRSV_POINTS = 16  # Stack: up to this many points, one BLAS trsv per point and factor
-SCREEN_BATCH = 64  # Stack.predict: batches this large without gradients (the acquisition's random screen)
+SCREEN_BATCH = 64  # Stack.predict without gradients at this many points or more (the acquisition's random screen): blocks this large
 # use the expanded squared distance, whose round-off (~1e-8 of r near the data) only ranks starts
 WARM_LENGTH_MAX = 1.0  # unit-cube length: a warm start's length scales begin at most here (*assumption*)
 
@@ -250,7 +250,14 @@ class Stack:
         """Means and standard deviations (M, m) at ``u`` (m, n_var); with ``gradient``, also
         their gradients (M, m, n_var) (the formulas of :meth:`FittedGP.predict_gradient`)."""
         u = np.atleast_2d(u)
-        if not gradient and len(u) >= SCREEN_BATCH:  # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: no (m, n, d) array
+        if not gradient and len(u) >= SCREEN_BATCH:  # the random screen, in blocks whose (K, m, n) arrays stay in cache
+            blocks = [self._predict(u[i:i + SCREEN_BATCH], gradient=False, expanded=True)
+                      for i in range(0, len(u), SCREEN_BATCH)]
+            return tuple(np.concatenate([b[i] for b in blocks], axis=1) for i in range(2))
+        return self._predict(u, gradient=gradient, expanded=False)
+
+    def _predict(self, u: np.ndarray, *, gradient: bool, expanded: bool):
+        if expanded:  # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: no (m, n, d) array
             scaled = u[None, :, :] * np.sqrt(self.inv_l2)[:, None, :]  # (K, m, d)
             r2 = np.matmul(scaled, self.X_scaled.transpose(0, 2, 1))
             r2 *= -2.0
