@@ -118,7 +118,8 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
     on the sum of their acquisitions, each divided by its value at its start (at least 1),
     so every model is predicted at all starts in one call; each start's best point seen
     during the run is its result. ``joint=False``: one L-BFGS-B run per start (the search
-    before issue 14, on the analytic gradient). ``ftol`` and ``gtol`` are L-BFGS-B's stopping
+    before issue 14, on the analytic gradient), the runs in lockstep (:class:`Lockstep`: each
+    step's points of all runs evaluated in one call). ``ftol`` and ``gtol`` are L-BFGS-B's stopping
     tolerances of each separate run (relative decrease of -log acquisition per step, largest
     projected gradient component; the defaults are scipy's).
     """
@@ -132,7 +133,7 @@ def maximise(acquisition, *, n_var: int, rng: np.random.Generator, anchors: np.n
         found += _joint_climb(acquisition, starts, max_iter)
     else:
         options = {"maxiter": max_iter, "ftol": ftol, "gtol": gtol}
-        for result in Lockstep(acquisition.value_and_gradient, len(starts)).minimise(starts, options):
+        for result in Lockstep(acquisition.value_and_gradient, len(starts)).climb(starts, options):
             if np.isfinite(result.fun):
                 found.append((-float(result.fun), np.clip(result.x, 0.0, 1.0)))
     found.sort(key=lambda t: -t[0])
@@ -157,8 +158,9 @@ class Lockstep:
         self.running, self.waiting, self.batch = k, 0, 0
         self.error: BaseException | None = None
 
-    def minimise(self, starts: np.ndarray, options: dict) -> list:
-        """One scipy ``OptimizeResult`` per start, in start order."""
+    def climb(self, starts: np.ndarray, options: dict) -> list:
+        """Maximise from every start: one scipy ``OptimizeResult`` per start, in start order,
+        of L-BFGS-B minimising -value (``fun`` is -value at ``x``)."""
         results: list = [None] * self.k
         bounds = [(0.0, 1.0)] * starts.shape[1]
 
@@ -209,7 +211,7 @@ class Lockstep:
             value, gradient = self.value_and_gradient(np.array([self.points[j] for j in which]))
             for row, j in enumerate(which):
                 self.answers[j] = (-float(value[row]), -gradient[row])
-        except BaseException as error:  # noqa: BLE001 - every climb stops; minimise raises it
+        except BaseException as error:  # noqa: BLE001 - every climb stops; climb raises it
             self.error = self.error or error
         for j in which:
             self.points[j] = None

@@ -8,7 +8,8 @@
   to the objective(s) and one per constraint, and proposes ``batch_size`` designs maximising
   EI x prod_j P(g_j <= 0) (:mod:`._acquisition`) by multistart L-BFGS-B on its analytic
   gradient (:mod:`._acquisition`: the best of ``n_candidates`` random points and the three
-  best designs nudged as starts, each run stopped by ``acq_ftol`` / ``acq_gtol``), the GPs on
+  best designs nudged as starts, each run stopped by ``acq_ftol`` / ``acq_gtol``; the runs
+  climb in lockstep, each step's points evaluated in one call), the GPs on
   the same inputs predicted together; designs 2..q of a
   round use the Kriging believer (the GPs, hyperparameters fixed, are conditioned on their
   own mean at the designs already picked). Hyperparameters are refitted once the data has

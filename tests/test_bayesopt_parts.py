@@ -130,7 +130,8 @@ def test_stack_predicts_each_gp_as_alone_and_shares_equal_kernels():
     c = _gp.fit(u, u[:, 1] ** 2 - u[:, 0])
     stack = _gp.Stack([a, b, c])
     assert list(stack.kernel_of) == [0, 0, 1]
-    for query in (rng.uniform(size=(1, 3)), rng.uniform(size=(5, 3))):  # one point takes the BLAS trsv path
+    # up to TRSV_POINTS points: one BLAS trsv per point; more: LAPACK's triangular solve
+    for query in (rng.uniform(size=(1, 3)), rng.uniform(size=(5, 3)), rng.uniform(size=(_gp.TRSV_POINTS + 3, 3))):
         together = stack.predict(query, gradient=True)
         for row, fitted in enumerate((a, b, c)):
             alone = fitted.predict_gradient(query)
@@ -138,7 +139,7 @@ def test_stack_predicts_each_gp_as_alone_and_shares_equal_kernels():
                 # the fits sit at the noise floor (K's condition ~1e12): round-off, not formulas, differs
                 assert np.max(np.abs(x[row] - y)) <= 1e-4 * np.max(np.abs(y)) + 1e-6 * fitted.y_std
         assert all(np.allclose(x, y) for x, y in zip(stack.predict(query), together[:2]))
-    screen = rng.uniform(size=(_gp.SCREEN_BATCH + 1, 3))  # the expanded squared distances
+    screen = rng.uniform(size=(2 * _gp.SCREEN_BATCH + 5, 3))  # blocks, the expanded squared distances
     for row, fitted in enumerate((a, b, c)):
         for x, y in zip(stack.predict(screen), fitted.predict(screen)):
             assert np.max(np.abs(x[row] - y)) <= 1e-4 * np.max(np.abs(y)) + 1e-6 * fitted.y_std
@@ -181,3 +182,45 @@ def test_affine_constraints_share_one_fit():
     query = np.random.default_rng(0).uniform(size=(6, 3))
     (m0, s0), (m1, s1) = g0.predict(query), g1.predict(query)
     assert np.allclose(m1, -0.6 - m0, atol=1e-9) and np.allclose(s1, s0, rtol=1e-9)
+
+
+def _wavy(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A test function of rows (value, gradient), each row computed on its own."""
+    value = np.sum(np.sin(3.0 * u) + (u - 0.3) ** 2, axis=1)
+    return value, 3.0 * np.cos(3.0 * u) + 2.0 * (u - 0.3)
+
+
+def test_lockstep_climbs_are_the_separate_climbs():
+    """Climbs in lockstep (one batched call per step) end where one minimize of -f per start ends,
+    after as many evaluations, each with its own stopping test; the same starts give the same
+    results again, and an error in the function reaches the caller."""
+    from scipy.optimize import minimize
+
+    starts = np.random.default_rng(2).uniform(size=(5, 4))
+    options = {"maxiter": 60, "ftol": 1e-4, "gtol": 1e-3}
+    batches = []
+
+    def counted(u):
+        batches.append(len(u))
+        return _wavy(u)
+
+    together = _acquisition.Lockstep(counted, len(starts)).climb(starts, options)
+    for start, result in zip(starts, together):
+        alone = minimize(lambda u: tuple(-a[0] for a in _wavy(u[None])), start, jac=True, method="L-BFGS-B",
+                         bounds=[(0.0, 1.0)] * 4, options=options)
+        assert result.nfev == alone.nfev and result.nit == alone.nit
+        assert np.allclose(result.x, alone.x, rtol=0.0, atol=1e-12) and result.fun == pytest.approx(alone.fun, abs=1e-12)
+    assert batches[0] == len(starts) and sum(batches) == sum(r.nfev for r in together)
+    assert len(set(r.nfev for r in together)) > 1  # the climbs stopped at different steps
+    again = _acquisition.Lockstep(_wavy, len(starts)).climb(starts, options)
+    assert all(np.array_equal(a.x, b.x) and a.fun == b.fun for a, b in zip(together, again))
+
+    def failing(u):
+        if len(batches) > 3:
+            raise FloatingPointError("model failed")
+        batches.append(len(u))
+        return _wavy(u)
+
+    batches.clear()
+    with pytest.raises(FloatingPointError, match="model failed"):
+        _acquisition.Lockstep(failing, len(starts)).climb(starts, options)
