@@ -159,7 +159,9 @@ def main(argv=None) -> int:
     parser.add_argument("--baseline-repeats", type=int, default=1)
     parser.add_argument("--set", action="append", default=[], metavar="OPTION=VALUE",
                         help="a BO option for this checkout's runs (a JSON value or a plain string)")
-    parser.add_argument("--profile", action="store_true", help="cProfile of ask (one run each), to stderr")
+    parser.add_argument("--profile", action="store_true",
+                        help="cProfile of ask (one run each), to stderr; of the main thread only: the acquisition's "
+                             "lockstep climbs call the models in threads of their own, which it does not see")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--root", default=str(REPO), help=argparse.SUPPRESS)
     parser.add_argument("--extra", default="{}", help=argparse.SUPPRESS)
