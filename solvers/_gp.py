@@ -31,7 +31,8 @@ LENGTH_SCALE_BOUNDS = (1e-2, 1e2)  # unit-cube lengths
 NOISE_BOUNDS = (1e-8, 1e-1)  # variance, in standardised output units
 AMPLITUDE_BOUNDS = (1e-3, 1e3)
 JITTER = 1e-8  # added to the kernel diagonal
-SCREEN_BATCH = 64  # Stack.predict: batches this large without gradients (the acquisition's random screen)
+TRSV_POINTS = 16  # Stack: up to this many points, one BLAS trsv per point and factor
+SCREEN_BATCH = 64  # Stack.predict without gradients at this many points or more (the acquisition's random screen): blocks this large
 # use the expanded squared distance, whose round-off (~1e-8 of r near the data) only ranks starts
 WARM_LENGTH_MAX = 1.0  # unit-cube length: a warm start's length scales begin at most here (*assumption*)
 
@@ -81,8 +82,10 @@ def _inverse(L: np.ndarray) -> np.ndarray:
     inverse, info = lapack.dpotri(L, lower=1)
     if info != 0:
         return cho_solve((L, True), np.eye(len(L)), check_finite=False)
-    lower = np.tril(inverse)
-    return lower + np.tril(inverse, -1).T
+    lower = np.tril(inverse)  # potri writes the lower triangle only
+    full = lower + lower.T
+    full[np.diag_indices(len(L))] *= 0.5
+    return full
 
 
 def _lbfgs(max_iter: int, u: np.ndarray, z: np.ndarray):
@@ -235,17 +238,26 @@ class Stack:
                                                   and np.array_equal(a.gp.X_train_, b.gp.X_train_))
 
     @staticmethod
-    def _solve(L: np.ndarray, b: np.ndarray, trans: int) -> np.ndarray:
-        """L^-1 b (trans 0) or L^-T b (trans 1), b (n, m); one point through BLAS trsv directly."""
-        if b.shape[1] == 1:
-            return blas.dtrsv(L, b[:, 0], lower=1, trans=trans)[:, None]
-        return solve_triangular(L, b, lower=True, trans=trans, check_finite=False)
+    def _solve(L: np.ndarray, rows: np.ndarray, trans: int) -> np.ndarray:
+        """L^-1 b (trans 0) or L^-T b (trans 1) for every row b of ``rows`` (m, n), as rows;
+        up to ``TRSV_POINTS`` points one BLAS trsv each (OpenBLAS's trsm is several times
+        slower than that at a few right-hand sides)."""
+        if len(rows) <= TRSV_POINTS:
+            return np.array([blas.dtrsv(L, row, lower=1, trans=trans) for row in rows])
+        return solve_triangular(L, rows.T, lower=True, trans=trans, check_finite=False).T
 
     def predict(self, u: np.ndarray, *, gradient: bool = False):
         """Means and standard deviations (M, m) at ``u`` (m, n_var); with ``gradient``, also
         their gradients (M, m, n_var) (the formulas of :meth:`FittedGP.predict_gradient`)."""
         u = np.atleast_2d(u)
-        if not gradient and len(u) >= SCREEN_BATCH:  # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: no (m, n, d) array
+        if not gradient and len(u) >= SCREEN_BATCH:  # the random screen, in blocks whose (K, m, n) arrays stay in cache
+            blocks = [self._predict(u[i:i + SCREEN_BATCH], gradient=False, expanded=True)
+                      for i in range(0, len(u), SCREEN_BATCH)]
+            return tuple(np.concatenate([b[i] for b in blocks], axis=1) for i in range(2))
+        return self._predict(u, gradient=gradient, expanded=False)
+
+    def _predict(self, u: np.ndarray, *, gradient: bool, expanded: bool):
+        if expanded:  # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: no (m, n, d) array
             scaled = u[None, :, :] * np.sqrt(self.inv_l2)[:, None, :]  # (K, m, d)
             r2 = np.matmul(scaled, self.X_scaled.transpose(0, 2, 1))
             r2 *= -2.0
@@ -263,12 +275,12 @@ class Stack:
         k_trans *= self.amplitude
         of = self.kernel_of
         mean = np.einsum("Mkn,Mn->Mk", k_trans[of], self.alpha)
-        v = [self._solve(L, k.T, 0) for L, k in zip(self.L, k_trans)]  # (n, m) each
-        var = self.amplitude[:, :, 0] + self.noise - np.array([np.einsum("ij,ij->j", vi, vi) for vi in v])
+        v = np.array([self._solve(L, k, 0) for L, k in zip(self.L, k_trans)])  # (K, m, n): L^-1 k
+        var = self.amplitude[:, :, 0] + self.noise - np.einsum("kmn,kmn->km", v, v)
         std = np.sqrt(np.maximum(var, 1e-24))
         if not gradient:
             return self.y_mean + self.y_std * mean, self.y_std * std[of]
-        w = np.array([self._solve(L, vi, 1).T for L, vi in zip(self.L, v)])  # (K, m, n): K^-1 k
+        w = np.array([self._solve(L, vk, 1) for L, vk in zip(self.L, v)])  # (K, m, n): K^-1 k
         c = (-5.0 / 3.0) * self.amplitude * (1.0 + r) * e  # (K, m, n)
         d_mean = np.matmul((c[of] * self.alpha[:, None, :]).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (M, m, d)
         d_var = -2.0 * np.matmul((c * w).transpose(1, 0, 2), diff).transpose(1, 0, 2)  # (K, m, d)
