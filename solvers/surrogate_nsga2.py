@@ -173,13 +173,8 @@ class SurrogateNSGA2Driver(NSGA2Driver):
         """The ``n_offsprings`` most promising new offspring (all new ones if the GPs lack data)."""
         if self._local_count():
             offspring = Population.merge(offspring, Population.new(X=self._local_candidates()))
-        X = offspring.get("X")
-        new, keys = [], set()
-        for i, x in enumerate(X):
-            if tuple(x) not in self.seen and tuple(x) not in keys:
-                new.append(i)
-                keys.add(tuple(x))
-        offspring = offspring[new]
+        keys: set = set()
+        offspring = offspring[self._unseen(offspring.get("X"), keys)]
         if len(offspring) <= self.n_offsprings or len(self.data["u"]) < 2:
             return offspring[:self.n_offsprings]
         surrogates = self._surrogates()
@@ -221,11 +216,7 @@ class SurrogateNSGA2Driver(NSGA2Driver):
             promise = _improvement.score(F_feasible, mean - s["kappa"] * std, log_pof, s["objective_scale"])
             best = np.argsort(-promise, kind="stable")[:self.n_offsprings]
             moved = self._perturbed(u[best], rng, count, scale)
-            new = []
-            for i, x in enumerate(moved):
-                if tuple(x) not in self.seen and tuple(x) not in keys:
-                    new.append(i)
-                    keys.add(tuple(x))
+            new = self._unseen(moved, keys)
             if not new:
                 continue
             u_new = self.cube.to_u(moved[new])
@@ -233,6 +224,17 @@ class SurrogateNSGA2Driver(NSGA2Driver):
             X, u = np.vstack([X, moved[new]]), np.vstack([u, u_new])
             mean, std, log_pof = np.vstack([mean, m_new]), np.vstack([std, s_new]), np.concatenate([log_pof, l_new])
         return X, mean, std, log_pof
+
+    def _unseen(self, X: np.ndarray, keys: set) -> list[int]:
+        """Indices of the rows of ``X`` neither told before nor in ``keys`` (nor repeated), in
+        order; their designs are added to ``keys``."""
+        new = []
+        for i, x in enumerate(X):
+            key = tuple(x)
+            if key not in self.seen and key not in keys:
+                new.append(i)
+                keys.add(key)
+        return new
 
     def _perturbed(self, parents: np.ndarray, rng: np.random.Generator, count: int, scale: float) -> np.ndarray:
         """``count`` snapped designs: Gaussian steps (``scale``, unit cube) from parents drawn
