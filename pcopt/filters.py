@@ -29,12 +29,13 @@ def butterworth_lowpass(order: int, cutoff_hz: float, dt: float) -> tuple[np.nda
     states :func:`scipy.signal.sosfilt_zi` (float64, C order, read-only)."""
     name = f"{int(order)} {float(cutoff_hz)!r} {float(dt)!r}"
     if name not in _KEPT:
-        stored = _read().get(name) if aot.enabled() else None
+        kept = _read() if aot.enabled() else None
+        stored = None if kept is None else kept.get(name)
         sections = _arrays(stored) if stored is not None else None
         if sections is None:
             sections = _design(order, cutoff_hz, dt)
-            if aot.enabled():
-                _write(name, sections)
+            if kept is not None:
+                _write(kept, name, sections)
         _KEPT[name] = sections
     return _KEPT[name]
 
@@ -77,10 +78,12 @@ def _read() -> dict:
     return content["filters"]
 
 
-def _write(name: str, sections: tuple[np.ndarray, np.ndarray]) -> None:
-    filters = dict(_read())
+def _write(kept: dict, name: str, sections: tuple[np.ndarray, np.ndarray]) -> None:
+    """The file as read (``kept``) with this filter added, written atomically."""
+    filters = dict(kept)
     filters[name] = {"sos": sections[0].tolist(), "zi": sections[1].tolist()}
     path = _path()
+    partial = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         handle, partial = tempfile.mkstemp(prefix=".filters-", dir=path.parent)
@@ -88,7 +91,8 @@ def _write(name: str, sections: tuple[np.ndarray, np.ndarray]) -> None:
             json.dump({"format": FORMAT, "filters": filters}, f)
         os.replace(partial, path)
     except OSError:  # a read-only or full cache folder: scipy designs it again next time
-        try:
-            os.unlink(partial)
-        except (OSError, UnboundLocalError):
-            pass
+        if partial is not None:
+            try:
+                os.unlink(partial)
+            except OSError:
+                pass
