@@ -60,8 +60,8 @@ def dense_solve(A, b):
         if big == 0.0:
             b[:] = np.nan
             return b
-        if p != k:
-            for j in range(m):
+        if p != k:  # columns < k are never read again
+            for j in range(k, m):
                 A[k, j], A[p, j] = A[p, j], A[k, j]
             b[k], b[p] = b[p], b[k]
         inverse = 1.0 / A[k, k]
